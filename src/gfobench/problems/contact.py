@@ -1,0 +1,153 @@
+"""Contact models, one contact, and its frame (conventions.md section 1)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import Enum
+
+import numpy as np
+
+from gfobench.errors import InvalidProblem
+
+
+class ContactModel(str, Enum):
+    """The paper's three contact models: eqs. (2)-(4)."""
+
+    FPC = "FPC"  # frictionless point contact, x_i = (x_n)
+    PCWF = "PCWF"  # point contact with friction, x_i = (x_t1, x_t2, x_n)
+    SFCE = "SFCE"  # soft finger, elliptic, x_i = (x_t1, x_t2, x_n, x_tau)
+
+    @property
+    def size(self) -> int:
+        """n_i, the number of force components (also the LMI block size)."""
+        return {"FPC": 1, "PCWF": 3, "SFCE": 4}[self.value]
+
+    @property
+    def normal_slot(self) -> int:
+        """Index of x_n inside x_i."""
+        return 0 if self is ContactModel.FPC else 2
+
+    @property
+    def wrench_basis(self) -> tuple[int, ...]:
+        """Columns of the 6 x 6 identity kept by B_i."""
+        return {"FPC": (2,), "PCWF": (0, 1, 2), "SFCE": (0, 1, 2, 5)}[self.value]
+
+
+def parse_model(value: object, where: str) -> ContactModel:
+    """A ContactModel from its name, or InvalidProblem naming ``where``."""
+    if isinstance(value, ContactModel):
+        return value
+    if isinstance(value, str) and value.upper() in ContactModel.__members__:
+        return ContactModel[value.upper()]
+    raise InvalidProblem(f"{where}: model {value!r} is not one of FPC, PCWF, SFCE")
+
+
+def _vector3(value: object, where: str, field: str) -> np.ndarray:
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidProblem(f"{where}: {field} must be 3 numbers, got {value!r}") from None
+    if v.shape != (3,):
+        raise InvalidProblem(f"{where}: {field} must be 3 numbers, got {value!r}")
+    if not np.all(np.isfinite(v)):
+        raise InvalidProblem(f"{where}: {field} has a non-finite number: {v.tolist()}")
+    return v
+
+
+def _positive(value: object, where: str, field: str) -> float:
+    if isinstance(value, bool):
+        raise InvalidProblem(f"{where}: {field} must be a number, got {value!r}")
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InvalidProblem(f"{where}: {field} must be a number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise InvalidProblem(f"{where}: {field} is not finite: {v}")
+    if v <= 0:
+        raise InvalidProblem(f"{where}: {field} must be > 0, got {v}")
+    return v
+
+
+def contact_frame(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.ndarray:
+    """R_i = [t1, t2, n] with t2 = n x t1 (right-handed); ``normal`` must be unit length."""
+    n = normal
+    if tangent is None:
+        axis = np.zeros(3)
+        axis[int(np.argmin(np.abs(n)))] = 1.0
+        tangent = axis
+    t1 = tangent - (tangent @ n) * n
+    t1 = t1 / np.linalg.norm(t1)
+    t2 = np.cross(n, t1)
+    return np.column_stack((t1, t2, n))
+
+
+@dataclass(frozen=True, eq=False)
+class Contact:
+    """One contact: position p_i and inward unit normal n_i in the object frame O."""
+
+    position: np.ndarray
+    normal: np.ndarray
+    model: ContactModel = ContactModel.PCWF
+    mu: float = 0.5
+    mu_torsion: float | None = None
+    tangent: np.ndarray | None = None
+
+    @classmethod
+    def create(
+        cls,
+        position: object,
+        normal: object,
+        model: object = "PCWF",
+        mu: object = 0.5,
+        mu_torsion: object = None,
+        tangent: object = None,
+        *,
+        index: int | None = None,
+    ) -> Contact:
+        """Validate raw values; every error names the contact ``index`` and the field."""
+        where = f"contact {index}" if index is not None else "contact"
+        m = parse_model(model, where)
+        p = _vector3(position, where, "position")
+        n = _vector3(normal, where, "normal")
+        norm = float(np.linalg.norm(n))
+        if norm < 1e-12:
+            raise InvalidProblem(f"{where}: normal is zero")
+        n = n / norm
+        t = None
+        if tangent is not None:
+            t = _vector3(tangent, where, "tangent")
+            tn = float(np.linalg.norm(t))
+            if tn < 1e-12 or np.linalg.norm(t - (t @ n) * n) < 1e-9 * tn:
+                raise InvalidProblem(f"{where}: tangent is zero or parallel to the normal")
+        if m is ContactModel.FPC:
+            mu_v = 0.0  # a frictionless contact has no mu; any value given is ignored
+            mut_v = None
+        else:
+            if mu is None:
+                raise InvalidProblem(f"{where}: mu is missing (required for {m.value})")
+            mu_v = _positive(mu, where, "mu")
+            mut_v = None
+            if m is ContactModel.SFCE:
+                if mu_torsion is None:
+                    raise InvalidProblem(f"{where}: mu_torsion is missing (required for SFCE)")
+                mut_v = _positive(mu_torsion, where, "mu_torsion")
+        return cls(position=p, normal=n, model=m, mu=mu_v, mu_torsion=mut_v, tangent=t)
+
+    @property
+    def frame(self) -> np.ndarray:
+        """The contact frame R_i (3 x 3, columns t1, t2, n)."""
+        return contact_frame(self.normal, self.tangent)
+
+    def to_dict(self) -> dict:
+        d: dict = {
+            "position": self.position.tolist(),
+            "normal": self.normal.tolist(),
+            "model": self.model.value,
+            "mu": self.mu,
+        }
+        if self.tangent is not None:
+            d["tangent"] = self.tangent.tolist()
+        if self.mu_torsion is not None:
+            d["mu_torsion"] = self.mu_torsion
+        return d
