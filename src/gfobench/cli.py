@@ -1,0 +1,56 @@
+"""The ``gfobench`` command: inspect, solve, run, report, list.
+
+Every expected error (bad file, unknown algorithm, bad option) is one line on stderr and
+exit code 2; no traceback reaches the user.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from gfobench.errors import GfobenchError
+
+
+class CliError(GfobenchError):
+    """A usage error reported as one line with exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse exits 2 already; keep the message one line
+        self.exit(2, f"gfobench: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from gfobench import commands
+
+    p = _Parser(prog="gfobench", description=__doc__.splitlines()[0])
+    p.add_argument("--version", action="version", version=_version())
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    commands.register(sub)
+    return p
+
+
+def _version() -> str:
+    from gfobench import __version__
+
+    return f"gfobench {__version__}"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except (GfobenchError, OSError) as exc:
+        msg = str(exc).replace("\n", " ")
+        print(f"gfobench {args.command}: error: {msg}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("gfobench: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

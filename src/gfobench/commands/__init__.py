@@ -1,0 +1,18 @@
+"""One module per subcommand; each has ``add_parser(subparsers)`` setting ``func``."""
+
+from __future__ import annotations
+
+from importlib import import_module
+
+SUBCOMMANDS = ("inspect", "solve", "run", "report", "list")
+
+
+def register(subparsers) -> None:
+    for name in SUBCOMMANDS:
+        try:
+            module = import_module(f"gfobench.commands.{name}_cmd")
+        except ModuleNotFoundError as exc:  # a subcommand still being written
+            if exc.name != f"gfobench.commands.{name}_cmd":
+                raise
+            continue
+        module.add_parser(subparsers)
