@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
 from gfobench.errors import InvalidProblem
 
 
-class ContactModel(str, Enum):
+class ContactModel(StrEnum):
     """The paper's three contact models: eqs. (2)-(4)."""
 
     FPC = "FPC"  # frictionless point contact, x_i = (x_n)

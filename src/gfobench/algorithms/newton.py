@@ -1,0 +1,245 @@
+"""Damped Newton on the self-concordant max-det objective (eq. (15)) and the HTL phase I
+(eqs. (18)-(20)), both on the null-space form x = x0 + V y.
+
+The Hessian of -log det Q(x) is block diagonal in x (one n_i x n_i block per contact), so
+the y-space Hessian is V^T H_x V: exact Newton steps at the cost of a few tiny batched ops.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gfobench.algorithms.barrier import logdet, logdet_derivs
+from gfobench.algorithms.base import Deadline
+from gfobench.problems.grasp import BlockLMI
+
+ALPHA, BETA = 0.01, 0.5  # backtracking (Boyd & Vandenberghe, Alg. 9.2)
+
+
+@dataclass
+class NewtonOutput:
+    status: str  # optimal | max_iter | time_limit | failed | infeasible
+    y: np.ndarray
+    x: np.ndarray
+    iterations: int
+    value: float
+    message: str = ""
+    iterates: list[tuple[float, np.ndarray]] = field(default_factory=list)
+
+
+def maxdet_newton(
+    lmi: BlockLMI,
+    x0: np.ndarray,
+    V: np.ndarray,
+    w: np.ndarray,
+    y0: np.ndarray,
+    *,
+    tol: float,
+    max_iter: int,
+    deadline: Deadline,
+    t_start: float | None = None,
+    record: bool = True,
+) -> NewtonOutput:
+    """min_y phi = w^T x - log det Q(x), x = x0 + V y, from a strictly feasible y0.
+
+    Stops when the Newton decrement satisfies lambda^2 / 2 <= tol: for a self-concordant
+    objective that bounds phi(y) - phi* (to first order), so ``tol`` is the phi accuracy.
+    """
+    t_start = time.perf_counter() if t_start is None else t_start
+    y = np.array(y0, dtype=float)
+    x = x0 + V @ y
+    f = float(w @ x) - logdet(lmi, x)
+    iterates = [(time.perf_counter() - t_start, x.copy())] if record else []
+    if not math.isfinite(f):
+        return NewtonOutput("failed", y, x, 0, f, "start is not strictly feasible", iterates)
+    for k in range(max_iter + 1):
+        g, H, _ = logdet_derivs(lmi, x)
+        gy = V.T @ (w + g)
+        Hy = V.T @ H @ V
+        try:
+            dy = -np.linalg.solve(Hy, gy)
+        except np.linalg.LinAlgError:
+            return NewtonOutput("failed", y, x, k, f, "singular Newton system", iterates)
+        lam2 = float(-gy @ dy)
+        if not lam2 >= 0:  # also catches NaN
+            return NewtonOutput("failed", y, x, k, f, "Hessian not positive definite", iterates)
+        if lam2 / 2 <= tol:
+            return NewtonOutput("optimal", y, x, k, f, f"Newton decrement^2/2 = {lam2/2:.2e}",
+                                iterates)
+        if k == max_iter:
+            break
+        if deadline.passed():
+            return NewtonOutput("time_limit", y, x, k, f, "time limit reached", iterates)
+        dx = V @ dy
+        s = 1.0
+        while True:
+            xn = x + s * dx
+            fn = float(w @ xn) - logdet(lmi, xn)
+            if fn <= f - ALPHA * s * lam2:
+                break
+            s *= BETA
+            if s < 1e-14:
+                # at the limit of float precision the decrement is ~0: accept the point
+                status = "optimal" if lam2 < 1e-10 * max(1.0, abs(f)) else "failed"
+                return NewtonOutput(status, y, x, k, f, "line search stalled", iterates)
+        y = y + s * dy
+        x, f = xn, fn
+        if record:
+            iterates.append((time.perf_counter() - t_start, x.copy()))
+    return NewtonOutput("max_iter", y, x, max_iter, f, f"no convergence in {max_iter} steps",
+                        iterates)
+
+
+@dataclass
+class Phase1Output:
+    status: str  # optimal (t < 0 reached) | infeasible | max_iter | time_limit | failed
+    y: np.ndarray
+    t: float
+    iterations: int
+    message: str = ""
+    path: list[tuple[np.ndarray, float]] = field(default_factory=list)  # (y_k, t_k)
+
+
+def htl_phase1(
+    lmi: BlockLMI,
+    x0: np.ndarray,
+    V: np.ndarray,
+    *,
+    max_iter: int = 200,
+    deadline: Deadline | None = None,
+    mu: float = 10.0,
+) -> Phase1Output:
+    """min t s.t. Q(x0 + V y) + t I >= 0 (eqs. (18)-(20)) by a barrier method, from
+    z = (0, ..., 0, t0) with t0 > -lambda_min(G~0); stops as soon as t < 0.
+
+    Infeasible (optimal t >= 0) when a centred point certifies t* >= t - l0 / tau >= 0.
+    The caller must rule out the singular configuration first (the rank test): there the
+    Newton system of this problem is singular.
+    """
+    deadline = deadline or Deadline(None)
+    m, l0 = V.shape[1], lmi.n
+    lam0 = lmi.min_eig(x0)
+    scale = max(abs(lam0), float(np.linalg.norm(x0)) / math.sqrt(max(l0, 1)), 1e-9)
+    y = np.zeros(m)
+    if lam0 > 0:  # any t0 in (-lam0, 0) is already negative
+        return Phase1Output("optimal", y, -lam0, 0, "G~0 > 0", [(y.copy(), -lam0)])
+    t = -lam0 + 0.1 * scale
+    x = x0.copy()
+    g, H, ex = logdet_derivs(lmi, x, shift=t)
+    tau = -ex[l0]  # tr(F^-1): the start is then on the central path's t-gradient condition
+    path = [(y.copy(), t)]
+
+    def merit(xv: np.ndarray, tv: float) -> float:
+        return tau * tv - logdet(lmi, xv, shift=tv)
+
+    it = 0
+    while it < max_iter:
+        if deadline.passed():
+            return Phase1Output("time_limit", y, t, it, "time limit reached", path)
+        g, H, ex = logdet_derivs(lmi, x, shift=t)
+        gz = np.append(V.T @ g, tau + ex[l0])
+        Hz = np.empty((m + 1, m + 1))
+        Hz[:m, :m] = V.T @ H @ V
+        Hz[:m, m] = Hz[m, :m] = V.T @ ex[:l0]
+        Hz[m, m] = ex[l0 + 1]
+        try:
+            dz = -np.linalg.solve(Hz, gz)
+        except np.linalg.LinAlgError:
+            return Phase1Output("failed", y, t, it, "singular phase-I Newton system", path)
+        lam2 = float(-gz @ dz)
+        if not lam2 >= 0:
+            return Phase1Output("failed", y, t, it, "phase-I Hessian not positive definite", path)
+        if lam2 / 2 <= 1e-6:  # centred: certify, then move along the central path
+            if t - l0 / tau >= 0 or (l0 / tau < 1e-10 * scale and t > -1e-10 * scale):
+                return Phase1Output("infeasible", y, t, it,
+                                    f"phase I optimum t* >= {t - l0 / tau:.3e} >= 0", path)
+            tau *= mu
+            continue
+        dx, dt = V @ dz[:m], float(dz[m])
+        f = merit(x, t)
+        s = 1.0
+        while True:
+            fn = merit(x + s * dx, t + s * dt)
+            if fn <= f - ALPHA * s * lam2:
+                break
+            s *= BETA
+            if s < 1e-14:
+                return Phase1Output("failed", y, t, it, "phase-I line search stalled", path)
+        y = y + s * dz[:m]
+        x, t = x + s * dx, t + s * dt
+        it += 1
+        path.append((y.copy(), t))
+        if t < 0:
+            return Phase1Output("optimal", y, t, it, f"t = {t:.3e} < 0", path)
+    return Phase1Output("max_iter", y, t, it, f"t = {t:.3e} after {it} steps", path)
+
+
+@dataclass
+class GradientOutput:
+    status: str  # optimal (lambda_min > 0) | failed (||dy|| < delta) | max_iter
+    y: np.ndarray
+    lam: float
+    iterations: int
+    message: str = ""
+    path: list[tuple[np.ndarray, float]] = field(default_factory=list)  # (y_k, lambda_k)
+
+
+def min_eig_ascent(
+    lmi: BlockLMI,
+    x0: np.ndarray,
+    V: np.ndarray,
+    y0: np.ndarray | None = None,
+    *,
+    h: float | None = None,
+    delta: float = 1e-9,
+    N: int = 1000,
+    adaptive: bool = False,
+    deadline: Deadline | None = None,
+) -> GradientOutput:
+    """Algorithm 1: y(k+1) = y(k) + h dy(k), dy_j = w^T G~j w, w the unit eigenvector of the
+    minimal eigenvalue of Q~(y(k)) (Theorem 1), until lambda_min > 0.
+
+    The eigenproblem is solved blockwise (Q~ is block diagonal); of a minimal eigenvalue
+    shared by several blocks the first block's eigenvector is taken.  ``h=None`` picks the
+    step so that the first step would raise lambda_min by |lambda_0| / 20 (scale-free);
+    ``adaptive`` grows h by 1.5 after a step that raised lambda_min and halves it otherwise.
+    """
+    deadline = deadline or Deadline(None)
+    m = V.shape[1]
+    y = np.zeros(m) if y0 is None else np.array(y0, dtype=float)
+    path: list[tuple[np.ndarray, float]] = []
+    lam_prev = -math.inf
+    for k in range(N + 1):
+        x = x0 + V @ y
+        lam, dx = math.inf, None
+        for grp, Qg in zip(lmi.groups, lmi.blocks(x), strict=True):
+            w, U = np.linalg.eigh(Qg)
+            c = int(np.argmin(w[:, 0]))
+            if w[c, 0] < lam:
+                lam = float(w[c, 0])
+                om = U[c, :, 0]
+                dx = (grp.idx[c], np.einsum("k,akl,l->a", om, grp.E[c], om))
+        path.append((y.copy(), lam))
+        if lam > 0:
+            return GradientOutput("optimal", y, lam, k, f"lambda_min = {lam:.3e} > 0", path)
+        if k == N or deadline.passed():
+            break
+        idx, d = dx  # type: ignore[misc]
+        dy = V[idx].T @ d  # dy_j = w^T G~j w, only the block holding w contributes
+        norm = float(np.linalg.norm(dy))
+        if norm < delta:
+            return GradientOutput("failed", y, lam, k, f"||dy|| = {norm:.2e} < delta: stuck "
+                                  "at a maximum of lambda_min <= 0", path)
+        if h is None:
+            h = abs(lam) / (20.0 * norm**2)
+        elif adaptive:
+            h = h * 1.5 if lam > lam_prev else h * 0.5
+        lam_prev = lam
+        y = y + h * dy
+    status = "time_limit" if deadline.passed() else "max_iter"
+    return GradientOutput(status, y, path[-1][1], len(path) - 1,
+                          f"lambda_min = {path[-1][1]:.3e} after {N} steps", path)
