@@ -1,0 +1,206 @@
+"""The tidy tables of a run, declared once: column names and dtypes, checked on every write.
+
+``RESULTS`` has one row per solve (problem, algorithm, settings, repetition); ``TRAJECTORY``
+one row per control step of the trajectory experiment; ``CONVERGENCE`` and ``GRADIENT_PATH``
+hold the per-iteration data behind the convergence plots.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+
+from gfobench.errors import GfobenchError
+
+
+class SchemaError(GfobenchError, ValueError):
+    """A row or table that does not match its declared schema."""
+
+
+_KINDS = {"string": str, "int64": int, "float64": float, "bool": bool, "list": list}
+_ARROW = {"string": pa.string(), "int64": pa.int64(), "float64": pa.float64(),
+          "bool": pa.bool_(), "list": pa.list_(pa.float64())}
+
+
+@dataclass(frozen=True)
+class Schema:
+    """Ordered column names and dtypes (``string``, ``int64``, ``float64``, ``bool``,
+    ``list`` = list of float64), and the columns that identify a row."""
+
+    name: str
+    columns: tuple[tuple[str, str], ...]
+    key: tuple[str, ...]
+
+    @property
+    def names(self) -> list[str]:
+        return [c for c, _ in self.columns]
+
+    @property
+    def arrow(self) -> pa.Schema:
+        return pa.schema([(c, _ARROW[t]) for c, t in self.columns])
+
+    def check_row(self, row: Mapping[str, object]) -> dict:
+        """The row as plain Python values in column order; SchemaError if it does not fit."""
+        missing = [c for c in self.names if c not in row]
+        extra = [c for c in row if c not in self.names]
+        if missing or extra:
+            raise SchemaError(
+                f"{self.name} row: missing {missing or 'nothing'}, unexpected {extra or 'nothing'}"
+            )
+        return {c: _value(self.name, c, t, row[c]) for c, t in self.columns}
+
+    def check_frame(self, df: pd.DataFrame) -> pd.DataFrame:
+        """The frame with exactly the declared columns and dtypes; SchemaError otherwise."""
+        missing = [c for c in self.names if c not in df.columns]
+        extra = [c for c in df.columns if c not in self.names]
+        if missing or extra:
+            raise SchemaError(
+                f"{self.name} table: missing {missing or 'nothing'}, "
+                f"unexpected {extra or 'nothing'}"
+            )
+        out = {}
+        for c, t in self.columns:
+            col = df[c]
+            if t == "float64":
+                ok = pd.api.types.is_float_dtype(col) or pd.api.types.is_integer_dtype(col)
+                ok = ok and not pd.api.types.is_bool_dtype(col)
+            elif t == "int64":
+                ok = pd.api.types.is_integer_dtype(col) and not pd.api.types.is_bool_dtype(col)
+            elif t == "bool":
+                ok = pd.api.types.is_bool_dtype(col)
+            elif t == "string":
+                ok = pd.api.types.is_string_dtype(col) and all(isinstance(v, str) for v in col)
+            else:
+                ok = all(isinstance(v, (list, tuple, np.ndarray)) for v in col)
+            if not ok:
+                raise SchemaError(f"{self.name} table: column {c!r} has dtype {col.dtype}, "
+                                  f"expected {t}")
+            if t == "list":
+                out[c] = pd.Series([[float(x) for x in v] for v in col], index=df.index,
+                                   dtype=object)
+            elif t == "string":
+                out[c] = col.astype(object)
+            else:
+                out[c] = col.astype(t)
+        return pd.DataFrame(out, index=df.index)
+
+    def to_arrow(self, df: pd.DataFrame) -> pa.Table:
+        """A checked pyarrow table with exactly this schema."""
+        df = self.check_frame(df)
+        arrays = [pa.array(df[c].tolist(), type=_ARROW[t]) for c, t in self.columns]
+        return pa.Table.from_arrays(arrays, schema=self.arrow)
+
+    def frame(self, rows: Iterable[Mapping[str, object]]) -> pd.DataFrame:
+        """A checked frame from rows (an empty frame keeps the dtypes)."""
+        checked = [self.check_row(r) for r in rows]
+        data = {c: [r[c] for r in checked] for c in self.names}
+        cols = {}
+        for c, t in self.columns:
+            cols[c] = pd.Series(data[c], dtype=object if t in ("string", "list") else t)
+        return pd.DataFrame(cols)
+
+
+def _value(table: str, column: str, kind: str, v: object):
+    want = _KINDS[kind]
+    if kind == "float64":
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer,
+                                                                  np.floating)):
+            raise SchemaError(f"{table} row: {column}={v!r} is not a float")
+        return float(v)
+    if kind == "int64":
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+            raise SchemaError(f"{table} row: {column}={v!r} is not an integer")
+        return int(v)
+    if kind == "bool":
+        if not isinstance(v, (bool, np.bool_)):
+            raise SchemaError(f"{table} row: {column}={v!r} is not a bool")
+        return bool(v)
+    if kind == "list":
+        if not isinstance(v, (list, tuple, np.ndarray)):
+            raise SchemaError(f"{table} row: {column}={v!r} is not a list of floats")
+        return [float(x) for x in v]
+    if not isinstance(v, want):
+        raise SchemaError(f"{table} row: {column}={v!r} is not a {kind}")
+    return v
+
+
+RESULTS = Schema(
+    "results",
+    (
+        ("problem", "string"),  # problem name, unique within its set
+        ("set", "string"),  # problem set: paper, random, singular, infeasible
+        ("fingers", "int64"),  # number of contacts k
+        ("models", "string"),  # contact models, e.g. "PCWF,PCWF,SFCE"
+        ("algorithm", "string"),  # registry name
+        ("settings", "string"),  # tolerance setting: low, mid, high
+        ("repetition", "int64"),  # 0 .. repeat-1 (warm-up solves are not recorded)
+        ("status", "string"),  # verified status: the solver's status or "wrong"
+        ("verified", "bool"),  # gfobench.verify accepted the result
+        ("iterations", "int64"),
+        ("time_s", "float64"),  # setup_s + solve_s: the clock covers the algorithm only
+        ("setup_s", "float64"),  # off-line part (0 when reused from the cache)
+        ("solve_s", "float64"),  # on-line part
+        ("objective", "float64"),  # phi(x) = e0^T x - log det Q(x); inf outside the cone
+        ("gap", "float64"),  # phi(x) - phi*; nan without a reference
+        ("balance_residual", "float64"),  # ||G x - f_o|| / ||f_o||
+        ("cone_margin", "float64"),  # lambda_min(Q(x))
+        ("seed", "int64"),  # base seed of the problem set
+        ("message", "string"),  # the solver's message (why it stopped)
+    ),
+    key=("problem", "set", "algorithm", "settings", "repetition"),
+)
+
+TRAJECTORY = Schema(
+    "trajectory",
+    (
+        ("algorithm", "string"),
+        ("settings", "string"),
+        ("rate_hz", "float64"),  # control rate this algorithm was run at
+        ("step", "int64"),  # step index at the trajectory's full rate
+        ("t", "float64"),  # time along the trajectory [s]
+        ("kinematics_s", "float64"),  # building the step's grasp data (traj.problem(step))
+        ("setup_s", "float64"),
+        ("solve_s", "float64"),
+        ("latency_s", "float64"),  # kinematics_s + setup_s + solve_s
+        ("status", "string"),
+        ("verified", "bool"),
+        ("iterations", "int64"),
+        ("objective", "float64"),
+        ("gap", "float64"),  # nan where no reference was computed
+        ("warm", "bool"),  # started from the previous step's forces
+        ("normal_forces", "list"),  # x_n of every finger [N]
+    ),
+    key=("algorithm", "settings", "step"),
+)
+
+CONVERGENCE = Schema(
+    "convergence",
+    (
+        ("problem", "string"),
+        ("algorithm", "string"),
+        ("iteration", "int64"),
+        ("elapsed_s", "float64"),
+        ("objective", "float64"),
+        ("min_eig", "float64"),
+        ("x", "list"),
+    ),
+    key=("problem", "algorithm", "iteration"),
+)
+
+GRADIENT_PATH = Schema(
+    "gradient_path",
+    (
+        ("problem", "string"),
+        ("step", "int64"),
+        ("y", "list"),
+        ("lambda_min", "float64"),
+    ),
+    key=("problem", "step"),
+)
+
+SCHEMAS: dict[str, Schema] = {s.name: s for s in (RESULTS, TRAJECTORY, CONVERGENCE,
+                                                 GRADIENT_PATH)}
