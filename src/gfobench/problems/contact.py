@@ -43,10 +43,20 @@ def parse_model(value: object, where: str) -> ContactModel:
     raise InvalidProblem(f"{where}: model {value!r} is not one of FPC, PCWF, SFCE")
 
 
+def _not_numbers(value: object) -> bool:
+    """Strings and booleans are not numbers, even where numpy would convert them."""
+    if isinstance(value, (str, bytes, bool)):
+        return True
+    return isinstance(value, (list, tuple)) and any(isinstance(e, (str, bytes, bool))
+                                                    for e in value)
+
+
 def _vector3(value: object, where: str, field: str) -> np.ndarray:
+    if _not_numbers(value):
+        raise InvalidProblem(f"{where}: {field} must be 3 numbers, got {value!r}")
     try:
         v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InvalidProblem(f"{where}: {field} must be 3 numbers, got {value!r}") from None
     if v.shape != (3,):
         raise InvalidProblem(f"{where}: {field} must be 3 numbers, got {value!r}")
@@ -56,17 +66,27 @@ def _vector3(value: object, where: str, field: str) -> np.ndarray:
 
 
 def _positive(value: object, where: str, field: str) -> float:
-    if isinstance(value, bool):
+    if isinstance(value, (bool, str, bytes)):
         raise InvalidProblem(f"{where}: {field} must be a number, got {value!r}")
     try:
         v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InvalidProblem(f"{where}: {field} must be a number, got {value!r}") from None
     if not math.isfinite(v):
         raise InvalidProblem(f"{where}: {field} is not finite: {v}")
     if v <= 0:
         raise InvalidProblem(f"{where}: {field} must be > 0, got {v}")
     return v
+
+
+def _unit(v: np.ndarray) -> tuple[np.ndarray, float]:
+    """v / |v| and |v|, without overflow for huge entries (zero vector: (v, 0.0))."""
+    scale = float(np.max(np.abs(v)))
+    if scale == 0.0:
+        return v, 0.0
+    u = v / scale
+    r = float(np.linalg.norm(u))
+    return u / r, scale * r
 
 
 def contact_frame(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.ndarray:
@@ -109,16 +129,13 @@ class Contact:
         where = f"contact {index}" if index is not None else "contact"
         m = parse_model(model, where)
         p = _vector3(position, where, "position")
-        n = _vector3(normal, where, "normal")
-        norm = float(np.linalg.norm(n))
+        n, norm = _unit(_vector3(normal, where, "normal"))
         if norm < 1e-12:
             raise InvalidProblem(f"{where}: normal is zero")
-        n = n / norm
         t = None
         if tangent is not None:
-            t = _vector3(tangent, where, "tangent")
-            tn = float(np.linalg.norm(t))
-            if tn < 1e-12 or np.linalg.norm(t - (t @ n) * n) < 1e-9 * tn:
+            t, tn = _unit(_vector3(tangent, where, "tangent"))
+            if tn < 1e-12 or np.linalg.norm(t - (t @ n) * n) < 1e-9:
                 raise InvalidProblem(f"{where}: tangent is zero or parallel to the normal")
         if m is ContactModel.FPC:
             mu_v = 0.0  # a frictionless contact has no mu; any value given is ignored

@@ -25,10 +25,13 @@ from gfobench.problems.grasp import (
 
 def _numbers(value: object, length: int | None, field: str) -> np.ndarray:
     try:
-        if isinstance(value, (str, bytes, Mapping)):
+        if isinstance(value, (str, bytes, Mapping)) or (
+            isinstance(value, (list, tuple))
+            and any(isinstance(e, (str, bytes, bool)) for e in value)
+        ):
             raise TypeError
         v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise InvalidProblem(f"{field} must be a list of numbers, got {value!r}") from None
     if v.ndim != 1 or (length is not None and v.shape[0] != length):
         want = f"{length} numbers" if length is not None else "a list of numbers"
