@@ -1,0 +1,117 @@
+"""Problem files (JSON): one problem as an object, a problem set as a list of objects.
+
+    {"name": "box4",
+     "contacts": [{"position": [x, y, z], "normal": [nx, ny, nz], "tangent": [tx, ty, tz],
+                   "model": "PCWF", "mu": 0.5, "mu_torsion": 0.01}, ...],
+     "wrench": [fx, fy, fz, mx, my, mz],
+     "e0": [...]}
+
+``normal`` is the inward normal (normalized on reading), ``tangent`` optional,
+``mu_torsion`` only for SFCE, ``e0`` optional (default 1 on every normal component) and
+``wrench`` is f_o with G x = f_o.  A bad file or problem raises ``InvalidProblem``
+with a one-line message naming the file, the problem, the contact and the field.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+from gfobench.errors import InvalidProblem
+from gfobench.problems.problem import GraspProblem
+
+PathLike = str | os.PathLike
+
+
+def read_json(path: PathLike) -> object:
+    """The parsed JSON of a problem file, or InvalidProblem (unreadable, not UTF-8 JSON)."""
+    p = Path(path)
+    try:
+        text = p.read_bytes().decode("utf-8-sig")
+    except OSError as exc:
+        raise InvalidProblem(f"{p}: cannot read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise InvalidProblem(f"{p}: not valid JSON: not UTF-8 text") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InvalidProblem(
+            f"{p}: not valid JSON: {exc.msg} (line {exc.lineno}, column {exc.colno})"
+        ) from None
+    except RecursionError:
+        raise InvalidProblem(f"{p}: not valid JSON: nested too deeply") from None
+
+
+def is_problem_set(data: object) -> bool:
+    """A file holding a list is a problem set."""
+    return isinstance(data, list)
+
+
+def problems_from_json(data: object, source: str = "problem") -> list[GraspProblem]:
+    """The problems of parsed JSON (an object or a list of objects)."""
+    if not is_problem_set(data):
+        return [_problem(data, source)]
+    assert isinstance(data, list)
+    if not data:
+        raise InvalidProblem(f"{source}: the problem set is empty")
+    out = []
+    for j, item in enumerate(data):
+        label = f"problem {j}"
+        if isinstance(item, Mapping) and isinstance(item.get("name"), str) and item["name"]:
+            label += f" ({item['name']})"
+        out.append(_problem(item, f"{source}: {label}"))
+    return out
+
+
+def _problem(data: object, where: str) -> GraspProblem:
+    try:
+        return GraspProblem.from_dict(data)
+    except InvalidProblem as exc:
+        msg = " ".join(str(exc).split())
+        raise InvalidProblem(f"{where}: {msg}") from None
+    except (TypeError, ValueError, OverflowError, RecursionError) as exc:
+        # defence in depth: any other failure of malformed data is still a bad problem
+        raise InvalidProblem(f"{where}: malformed problem ({type(exc).__name__}: {exc})") from None
+
+
+def load_problems(path: PathLike) -> list[GraspProblem]:
+    """Every problem of a file (one problem or a problem set)."""
+    return problems_from_json(read_json(path), str(path))
+
+
+def load_problem(path: PathLike) -> GraspProblem:
+    """The one problem of a file; a set must hold exactly one."""
+    problems = load_problems(path)
+    if len(problems) != 1:
+        raise InvalidProblem(f"{path}: holds {len(problems)} problems, expected one")
+    return problems[0]
+
+
+def _check_finite(value: object) -> None:
+    if isinstance(value, float) and not math.isfinite(value):
+        raise InvalidProblem(f"cannot write a non-finite number: {value}")
+    if isinstance(value, list):
+        for v in value:
+            _check_finite(v)
+    elif isinstance(value, dict):
+        for v in value.values():
+            _check_finite(v)
+
+
+def dumps(data: object) -> str:
+    """Strict JSON text (no NaN / Infinity tokens)."""
+    _check_finite(data)
+    return json.dumps(data, indent=1, allow_nan=False) + "\n"
+
+
+def save_problem(problem: GraspProblem, path: PathLike) -> None:
+    """Write one problem as a JSON object."""
+    Path(path).write_text(dumps(problem.to_dict()), encoding="utf-8")
+
+
+def save_problems(problems: Iterable[GraspProblem], path: PathLike) -> None:
+    """Write a problem set as a JSON list."""
+    Path(path).write_text(dumps([p.to_dict() for p in problems]), encoding="utf-8")
