@@ -18,7 +18,7 @@ class NewtonMaxDet(Solver):
     Stopping: Newton decrement lambda^2/2 <= tol (tol = phi accuracy); max_iter Newton steps.
     """
 
-    default_tol = 1e-9
+    default_tol = 1e-12  # decrement^2/2: phi to ~1e-12, x to ~1e-6 in the local norm
     default_max_iter = 100
 
     def initial(self, problem: GraspProblem, start: np.ndarray | None,

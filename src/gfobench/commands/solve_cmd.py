@@ -1,0 +1,110 @@
+"""``gfobench solve FILE``: solve a problem file and print the forces, verified."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+from gfobench.errors import GfobenchError
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("solve", help="solve a problem file (JSON)",
+                              description="Solve a problem file and print per-contact forces.")
+    p.add_argument("file", help="problem file (one problem or a problem set)")
+    p.add_argument("--algorithm", "-a", default="liu-li", help="algorithm (see gfobench list)")
+    p.add_argument("--tol", type=float, default=None, help="target accuracy in phi")
+    p.add_argument("--json", action="store_true", help="print one JSON object (a list for a set)")
+    p.set_defaults(func=handle)
+
+
+def _finite(v: float) -> float | None:
+    return v if math.isfinite(v) else None
+
+
+def solve_one(problem, algorithm: str, tol: float | None) -> dict:
+    """Solve, verify (balance and cone, no reference needed) and report one problem."""
+    from gfobench import algorithms
+    from gfobench.verify import verify
+
+    solver = algorithms.get(algorithm)
+    problem.G, problem.reduction  # the grasp data, off the clock
+    result = solver.solve(problem, tol=tol)
+    check = verify(problem, result, None, tol=result_tol(solver, tol), maxdet=False,
+                   strict=solver.strict)
+    x = result.x
+    contacts = []
+    if x is not None:
+        fw = problem.forces_world(x)
+        for i, (m, o) in enumerate(zip(problem.models, problem.lmi.offsets, strict=True)):
+            xi = x[o : o + m.size]
+            normal = float(xi[m.normal_slot])
+            tangential = float(math.hypot(xi[0], xi[1])) if m.size > 1 else 0.0
+            torsion = float(xi[3]) if m.size == 4 else 0.0
+            contacts.append({"contact": i, "model": m.value, "normal": normal,
+                             "tangential": tangential, "torsion": torsion,
+                             "force_world": fw[i, :3].tolist()})
+    return {
+        "problem": problem.name,
+        "algorithm": algorithm,
+        "status": check.status,
+        "message": result.message,
+        "objective": _finite(result.objective),
+        "iterations": result.iterations,
+        "x": None if x is None else x.tolist(),
+        "forces_world": None if x is None else problem.forces_world(x).tolist(),
+        "contacts": contacts,
+        "balance_residual": _finite(check.balance_residual),
+        "cone_margin": _finite(check.cone_margin),
+        "verified": check.verified,
+        "time_s": result.time_s,
+        "setup_s": result.setup_s,
+        "solve_s": result.solve_s,
+    }
+
+
+def result_tol(solver, tol: float | None) -> float:
+    return solver.default_tol if tol is None else tol
+
+
+def _print_human(rep: dict) -> None:
+    from rich.console import Console
+    from rich.table import Table
+
+    console = Console()
+    obj = "inf" if rep["objective"] is None else f"{rep['objective']:.6f}"
+    console.print(f"[bold]{rep['problem']}[/bold]  algorithm {rep['algorithm']}  status "
+                  f"[bold]{rep['status']}[/bold]  iterations {rep['iterations']}  phi {obj}  "
+                  f"time {rep['time_s'] * 1e3:.3f} ms")
+    if rep["message"]:
+        console.print(f"  {rep['message']}")
+    if not rep["contacts"]:
+        return
+    t = Table("contact", "model", "normal [N]", "tangential [N]", "torsion [Nm]",
+              "fx", "fy", "fz")
+    for c in rep["contacts"]:
+        t.add_row(str(c["contact"]), c["model"], f"{c['normal']:.4f}", f"{c['tangential']:.4f}",
+                  f"{c['torsion']:.5f}", *(f"{v:.4f}" for v in c["force_world"]))
+    console.print(t)
+    console.print(f"  balance residual {rep['balance_residual']:.2e}   lambda_min(Q(x)) "
+                  f"{rep['cone_margin']:.4e}   verified {rep['verified']}")
+
+
+def handle(args) -> int:
+    from gfobench import algorithms
+    from gfobench.problems.io import load_problems
+
+    algorithms.solver_class(args.algorithm)  # unknown name: one line, exit 2
+    if args.tol is not None and not (args.tol > 0 and math.isfinite(args.tol)):
+        raise GfobenchError(f"--tol must be a positive number, got {args.tol}")
+    problems = load_problems(args.file)
+    reports = [solve_one(p, args.algorithm, args.tol) for p in problems]
+    if args.json:
+        out = reports[0] if len(reports) == 1 else reports
+        json.dump(out, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+    else:
+        for rep in reports:
+            _print_human(rep)
+    return 0 if all(r["status"] == "optimal" for r in reports) else 1
