@@ -89,17 +89,34 @@ def _unit(v: np.ndarray) -> tuple[np.ndarray, float]:
     return u / r, scale * r
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise a x b for (k, 3) arrays (np.cross is slow on small inputs)."""
+    return np.stack((a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+                     a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]), axis=1)
+
+
+def contact_frames(normals: np.ndarray, tangents: np.ndarray) -> np.ndarray:
+    """R_i = [t1, t2, n] with t2 = n x t1 (right-handed), for (k, 3) unit normals.
+
+    A row of ``tangents`` that is NaN means "no tangent given": t1 is then built from the
+    coordinate axis least aligned with n.
+    """
+    n = normals
+    t = np.array(tangents, dtype=float)
+    missing = np.isnan(t[:, 0])
+    if missing.any():
+        t[missing] = 0.0
+        t[missing, np.argmin(np.abs(n[missing]), axis=1)] = 1.0
+    t1 = t - np.einsum("ki,ki->k", t, n)[:, None] * n
+    t1 /= np.sqrt(np.einsum("ki,ki->k", t1, t1))[:, None]
+    return np.stack((t1, _cross(n, t1), n), axis=2)
+
+
 def contact_frame(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.ndarray:
-    """R_i = [t1, t2, n] with t2 = n x t1 (right-handed); ``normal`` must be unit length."""
-    n = normal
-    if tangent is None:
-        axis = np.zeros(3)
-        axis[int(np.argmin(np.abs(n)))] = 1.0
-        tangent = axis
-    t1 = tangent - (tangent @ n) * n
-    t1 = t1 / np.linalg.norm(t1)
-    t2 = np.cross(n, t1)
-    return np.column_stack((t1, t2, n))
+    """R_i = [t1, t2, n] of one contact; ``normal`` must be unit length."""
+    t = np.full((1, 3), np.nan) if tangent is None else np.asarray(tangent, float)[None]
+    return contact_frames(np.asarray(normal, float)[None], t)[0]
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,18 +20,28 @@ def hat(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
 
 
+@lru_cache(maxsize=256)
+def _wrench_columns(models: tuple[ContactModel, ...]) -> np.ndarray:
+    """Flat indices into the stacked (k, 6, 6) adjoints picking the columns B_i keeps."""
+    cols = [6 * i + b for i, m in enumerate(models) for b in m.wrench_basis]
+    return np.array(cols, dtype=int)
+
+
 def grasp_map(
     positions: np.ndarray, frames: np.ndarray, models: tuple[ContactModel, ...]
 ) -> np.ndarray:
     """G = [G_1 ... G_k] with G_i = [[R_i, 0], [hat(p_i) R_i, R_i]] B_i (eq. (1))."""
-    cols = []
-    for p, R, m in zip(positions, frames, models, strict=True):
-        Ad = np.zeros((6, 6))
-        Ad[:3, :3] = R
-        Ad[3:, :3] = hat(p) @ R
-        Ad[3:, 3:] = R
-        cols.append(Ad[:, list(m.wrench_basis)])
-    return np.hstack(cols)
+    k = len(models)
+    Ad = np.zeros((6, k, 6))
+    Rt = frames.transpose(1, 0, 2)  # (3, k, 3): Rt[:, i, :] = R_i
+    p = positions.T[:, :, None]  # (3, k, 1)
+    Ad[:3, :, :3] = Rt
+    Ad[3:, :, 3:] = Rt
+    # hat(p) R = p x (columns of R), row-wise cross product
+    Ad[3, :, :3] = p[1] * Rt[2] - p[2] * Rt[1]
+    Ad[4, :, :3] = p[2] * Rt[0] - p[0] * Rt[2]
+    Ad[5, :, :3] = p[0] * Rt[1] - p[1] * Rt[0]
+    return Ad.reshape(6, 6 * k)[:, _wrench_columns(models)]
 
 
 def _block_basis(model: ContactModel, mu: float, mu_t: float | None) -> np.ndarray:

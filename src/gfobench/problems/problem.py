@@ -10,7 +10,7 @@ from functools import cached_property
 import numpy as np
 
 from gfobench.errors import InvalidProblem
-from gfobench.problems.contact import Contact, ContactModel
+from gfobench.problems.contact import Contact, ContactModel, contact_frames
 from gfobench.problems.grasp import (
     BlockLMI,
     Reduction,
@@ -150,7 +150,11 @@ class GraspProblem:
 
     @cached_property
     def frames(self) -> np.ndarray:
-        return np.stack([c.frame for c in self.contacts])
+        """R_i per contact, (k, 3, 3)."""
+        normals = np.stack([c.normal for c in self.contacts])
+        tangents = np.stack([np.full(3, np.nan) if c.tangent is None else c.tangent
+                             for c in self.contacts])
+        return contact_frames(normals, tangents)
 
     @cached_property
     def positions(self) -> np.ndarray:
