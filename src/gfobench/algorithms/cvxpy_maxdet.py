@@ -1,0 +1,243 @@
+"""The max-det problem through cvxpy: ``min e0^T x - sum_i log det Q_i(x_i)`` s.t. ``G x = f_o``.
+
+This is the x-form of HTL's eq. (15) (conventions.md section 4), written as a careful cvxpy
+user would: one ``cp.log_det`` per LMI block (``cp.log`` for a frictionless contact), the blocks
+built from the constant basis ``problem.lmi`` (which depends only on the contact models and
+mu), and ``G``, ``f_o`` and ``e0`` as cvxpy Parameters.  The problem is built and compiled
+(DPP canonicalization, ``get_problem_data``) once per ``problem.model_key`` in ``setup``; a new
+grasp only sets the Parameters and calls ``solve``.  ``start`` is ignored (neither solver is
+warm-started; every solve is cold so results do not depend on the order of the problems).
+
+Tolerance mapping (``tol`` is the target absolute suboptimality in phi):
+
+- Clarabel stops when ``gap_abs < tol_gap_abs`` *or* ``gap_rel < tol_gap_rel`` (with primal
+  and dual residuals below ``tol_feas``).  We set ``tol_gap_abs = tol`` and
+  ``tol_gap_rel = tol / 100`` (so the relative rule only stops early once |phi| > 100) and
+  ``tol_feas = clip(tol, 1e-12, 1e-8)``; ``max_iter`` and the deadline pass through.
+- SCS stops when its residuals and gap are below ``eps_abs + eps_rel * scale``: we set
+  ``eps_abs = tol`` and ``eps_rel = tol / 100``, ``max_iters = max_iter``, the deadline as
+  ``time_limit_secs``.  SCS is first order: its default ``tol`` is 1e-6.
+
+Status mapping: cvxpy ``optimal``/``optimal_inaccurate`` -> ``optimal`` (the harness verifies
+the point independently), unless the iteration or time limit was reached (``max_iter`` /
+``time_limit``); ``infeasible``/``infeasible_inaccurate`` -> ``infeasible``; anything else
+(unbounded, solver error) -> ``failed``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import cvxpy as cp
+import numpy as np
+import scipy.sparse as sp
+
+from gfobench.algorithms.base import Deadline, RunOutput, Solver
+from gfobench.problems.grasp import BlockLMI
+from gfobench.problems.problem import GraspProblem
+
+
+def lmi_blocks(lmi: BlockLMI, x: cp.Expression) -> list[tuple[int, cp.Expression]]:
+    """``(contact, Q_i(x_i))`` for every contact, Q_i as an affine s x s cvxpy expression."""
+    n = lmi.n
+    out = []
+    for g in lmi.groups:
+        for c, idx, E in zip(g.contacts, g.idx, g.E, strict=True):
+            M = np.zeros((g.s * g.s, n))  # vec(Q_i) = M x (column-major vec)
+            for a in range(g.s):
+                M[:, idx[a]] += E[a].ravel(order="F")
+            out.append((int(c), cp.reshape(sp.csr_matrix(M) @ x, (g.s, g.s), order="F")))
+    out.sort(key=lambda t: t[0])
+    return out
+
+
+def log_det_Q(lmi: BlockLMI, x: cp.Variable) -> cp.Expression:
+    """sum_i log det Q_i(x_i): Q is block diagonal, so log det Q splits over the blocks."""
+    terms = []
+    for c, Qi in lmi_blocks(lmi, x):
+        o = lmi.offsets[c]
+        terms.append(cp.log(x[o]) if lmi.sizes[c] == 1 else cp.log_det(Qi))
+    return cp.sum(cp.hstack(terms))
+
+
+@dataclass(eq=False)
+class MaxdetModel:
+    """The cvxpy max-det problem of one contact-model list, re-solved with new Parameters."""
+
+    problem: cp.Problem
+    x: cp.Variable
+    G: cp.Parameter
+    f_o: cp.Parameter
+    e0: cp.Parameter
+
+    def assign(self, problem: GraspProblem) -> None:
+        self.G.value = problem.G
+        self.f_o.value = problem.wrench
+        self.e0.value = problem.weights
+
+
+def build_maxdet(lmi: BlockLMI) -> MaxdetModel:
+    """min e0^T x - log det Q(x) s.t. G x = f_o with G, f_o, e0 as Parameters (DPP)."""
+    n = lmi.n
+    x = cp.Variable(n, name="x")
+    G = cp.Parameter((6, n), name="G")
+    f_o = cp.Parameter(6, name="f_o")
+    e0 = cp.Parameter(n, name="e0")
+    prob = cp.Problem(cp.Minimize(e0 @ x - log_det_Q(lmi, x)), [G @ x == f_o])
+    return MaxdetModel(prob, x, G, f_o, e0)
+
+
+def _remaining(deadline: Deadline) -> float | None:
+    if deadline.t_end == math.inf:
+        return None
+    return max(deadline.t_end - time.perf_counter(), 1e-3)
+
+
+def _status(status: str, iterations: int, max_iter: int, deadline: Deadline) -> str:
+    if status == cp.OPTIMAL:
+        return "optimal"
+    if status in (cp.OPTIMAL_INACCURATE, cp.USER_LIMIT):
+        if deadline.passed():
+            return "time_limit"
+        if status == cp.USER_LIMIT or iterations >= max_iter:
+            return "max_iter"
+        return "optimal"
+    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        return "infeasible"
+    return "failed"
+
+
+class _CvxpyMaxdet(Solver):
+    """Shared setup/run; subclasses name the cvxpy solver and map ``tol`` onto its options."""
+
+    solver: ClassVar[str]
+    maxdet = True
+    strict = True
+
+    def __init__(self, **options: Any) -> None:
+        super().__init__(**options)
+        self._cache: dict[tuple, MaxdetModel] = {}
+
+    def solver_options(self, tol: float, max_iter: int, time_limit: float | None) -> dict:
+        raise NotImplementedError
+
+    def setup(self, problem: GraspProblem) -> MaxdetModel:
+        model = self._cache.get(problem.model_key)
+        if model is None:
+            model = build_maxdet(problem.lmi)
+            model.assign(problem)  # DPP compilation needs values; run() sets them again
+            model.problem.get_problem_data(self.solver)
+            self._cache[problem.model_key] = model
+        return model
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        model: MaxdetModel = offline
+        model.assign(problem)
+        opts = self.solver_options(tol, max_iter, _remaining(deadline))
+        try:
+            model.problem.solve(solver=self.solver, warm_start=False, **opts)
+        except cp.error.SolverError as exc:
+            return RunOutput("failed", message=f"{self.solver}: {exc}")
+        stats = model.problem.solver_stats
+        iterations = int(stats.num_iters or 0) if stats is not None else 0
+        status = _status(model.problem.status, iterations, max_iter, deadline)
+        x = model.x.value
+        if status == "infeasible" or x is None or not np.all(np.isfinite(x)):
+            x = None
+        value = model.problem.value
+        own = float(value) if x is not None and value is not None else None
+        return RunOutput(status, x=None if x is None else np.array(x, float),
+                         message=f"cvxpy/{self.solver}: {model.problem.status}",
+                         iterations=iterations, own_objective=own)
+
+
+class CvxpyClarabel(_CvxpyMaxdet):
+    name = "cvxpy-clarabel"
+    description = "max-det problem via cvxpy log_det (Parameters, built once) solved by Clarabel"
+    solver = cp.CLARABEL
+    default_max_iter = 200
+
+    def solver_options(self, tol, max_iter, time_limit):
+        opts = {"tol_gap_abs": tol, "tol_gap_rel": tol / 100,
+                "tol_feas": min(max(tol, 1e-12), 1e-8), "max_iter": max_iter}
+        if time_limit is not None:
+            opts["time_limit"] = time_limit
+        return opts
+
+
+class CvxpySCS(_CvxpyMaxdet):
+    name = "cvxpy-scs"
+    description = "max-det problem via cvxpy log_det (Parameters, built once) solved by SCS"
+    solver = cp.SCS
+    default_tol = 1e-6
+    default_max_iter = 100_000
+
+    def solver_options(self, tol, max_iter, time_limit):
+        opts = {"eps_abs": tol, "eps_rel": tol / 100, "max_iters": max_iter}
+        if time_limit is not None:
+            opts["time_limit_secs"] = time_limit
+        return opts
+
+
+def _block_weights(Wi: np.ndarray | None, lmi: BlockLMI) -> list[np.ndarray]:
+    """The diagonal blocks of Wi: Q^{-1} is block diagonal, so only they enter tr(Wi Q^-1)."""
+    n = lmi.n
+    W = np.eye(n) if Wi is None else np.asarray(Wi, float)
+    if W.shape != (n, n):
+        raise ValueError(f"Wi must be {n} x {n}, got shape {W.shape}")
+    W = 0.5 * (W + W.T)
+    return [W[o : o + s, o : o + s] for o, s in zip(lmi.offsets, lmi.sizes, strict=True)]
+
+
+def tr_inv_value(problem: GraspProblem, x: np.ndarray, Wi: np.ndarray | None = None) -> float:
+    """e0^T x + tr(Wi Q(x)^{-1}) (eq. (9) with Tr(Wp Q) = e0^T x); inf outside the open cone."""
+    lmi = problem.lmi
+    total = float(problem.weights @ x)
+    Q = problem.Q(x)
+    for Wc, o, s in zip(_block_weights(Wi, lmi), lmi.offsets, lmi.sizes, strict=True):
+        Qc = Q[o : o + s, o : o + s]
+        try:
+            L = np.linalg.cholesky(Qc)
+        except np.linalg.LinAlgError:
+            return math.inf
+        total += float(np.trace(Wc @ np.linalg.solve(L.T, np.linalg.solve(L, np.eye(s)))))
+    return total
+
+
+def tr_inv_reference(
+    problem: GraspProblem, Wi: np.ndarray | None = None, *, tol: float = 1e-10
+) -> tuple[np.ndarray | None, float]:
+    """The BHM inverse-barrier optimum: min e0^T x + tr(Wi Q(x)^{-1}) s.t. G x = f_o.
+
+    Solved by Clarabel through cvxpy ``matrix_frac`` (tr(L^T Q_i^{-1} L) = tr(Wi_i Q_i^{-1})
+    with Wi_i = L L^T per diagonal block; Wi = I by default, must be PSD).  Returns
+    ``(x, value)`` with value recomputed from x in numpy, or ``(None, inf)`` when the solve
+    does not end optimal (e.g. the grasp cannot hold its wrench).
+    """
+    lmi = problem.lmi
+    x = cp.Variable(problem.n, name="x")
+    terms = []
+    blocks = lmi_blocks(lmi, x)
+    for (c, Qc), Wc in zip(blocks, _block_weights(Wi, lmi), strict=True):
+        w, U = np.linalg.eigh(Wc)
+        if w.min() < -1e-12 * max(1.0, abs(w).max()):
+            raise ValueError(f"Wi is not positive semidefinite on the block of contact {c}")
+        L = U * np.sqrt(np.clip(w, 0.0, None))
+        if lmi.sizes[c] == 1:
+            terms.append(float(L[0, 0] ** 2) * cp.inv_pos(x[lmi.offsets[c]]))
+        else:
+            terms.append(cp.matrix_frac(L, Qc))
+    prob = cp.Problem(cp.Minimize(problem.weights @ x + cp.sum(cp.hstack(terms))),
+                      [problem.G @ x == problem.wrench])
+    try:
+        prob.solve(solver=cp.CLARABEL, tol_gap_abs=tol, tol_gap_rel=tol,
+                   tol_feas=min(max(tol, 1e-12), 1e-8), max_iter=500)
+    except cp.error.SolverError:
+        return None, math.inf
+    if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or x.value is None:
+        return None, math.inf
+    xv = np.array(x.value, float)
+    return xv, tr_inv_value(problem, xv, Wi)

@@ -1,0 +1,232 @@
+"""The classic linearized-cone QP: friction pyramids inscribed in the true cones.
+
+``min 0.5 ||x||^2 + w e0^T x`` s.t. ``G x = f_o`` and, per contact, with ``F`` facets
+(option ``facets``, default 8) at angles ``th_k = 2 pi k / F``:
+
+- PCWF: ``cos(th_k) x_t1 + sin(th_k) x_t2 <= mu cos(pi/F) x_n`` (the regular F-gon of
+  circumradius ``mu x_n``, hence inside the disc ``|x_t| <= mu x_n``);
+- SFCE: with ``u = (x_t1/mu, x_t2/mu, x_tau/mu_t)``,
+  ``cos(th_k) u1 + sin(th_k) u2 + s cos(pi/F) u3 <= cos(pi/F) x_n`` for ``s = +-1``
+  (2F rows; they imply ``|u12| + |u3| <= x_n``, hence ``||u|| <= x_n``);
+- FPC: ``x_n >= 0``.
+
+The cost is the usual "smallest forces" QP: ``0.5 ||x||^2`` (every component, unit weight)
+plus an optional linear weight ``w = normal_weight`` (default 0) on ``e0^T x``, the total
+normal force.  A feasible point of the pyramids is inside the true cone but may touch its
+boundary (``strict = False``), so phi of x can be inf.
+
+The constraint structure ``[G; C]`` (G dense at the top, C the constant pyramid rows) is
+built once per ``(model_key, facets)`` in ``setup`` together with the solver object; a new
+grasp only updates G's values, ``f_o`` and ``q``.
+
+Tolerance mapping: OSQP ``eps_abs = tol``, ``eps_rel = 0``, polishing on (which recovers
+the active-set solution to machine precision), ``max_iter`` and ``time_limit`` from the
+harness; every solve is cold (x, y = 0 unless ``start`` is given; rho reset) so results do
+not depend on the order of the problems.  proxsuite (dense ProxQP): ``eps_abs = tol``,
+``eps_rel = 0``, ``max_iter``, no initial guess unless ``start`` is given.
+Status: solved -> optimal, (primal) infeasible -> infeasible, iteration limit -> max_iter,
+time limit -> time_limit, anything else -> failed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import osqp
+import proxsuite
+import scipy.sparse as sp
+
+from gfobench.algorithms.base import Deadline, RunOutput, Solver
+from gfobench.algorithms.socp import BalanceStack
+from gfobench.errors import GfobenchError
+from gfobench.problems.contact import ContactModel
+from gfobench.problems.problem import GraspProblem
+
+
+def pyramid_rows(problem: GraspProblem, facets: int) -> sp.csr_matrix:
+    """C with ``C x <= 0`` the inscribed friction pyramids of every contact (module doc)."""
+    n = problem.n
+    th = 2 * np.pi * np.arange(facets) / facets
+    c, s, ci = np.cos(th), np.sin(th), math.cos(math.pi / facets)
+    blocks = []
+    for i, (m, o) in enumerate(zip(problem.models, problem.lmi.offsets, strict=True)):
+        if m is ContactModel.FPC:
+            R = np.zeros((1, n))
+            R[0, o] = -1.0
+        elif m is ContactModel.PCWF:
+            R = np.zeros((facets, n))
+            R[:, o], R[:, o + 1], R[:, o + 2] = c, s, -problem.mu[i] * ci
+        else:
+            mu, mut = problem.mu[i], problem.mu_t[i]
+            R = np.zeros((2 * facets, n))
+            for h, sign in enumerate((1.0, -1.0)):
+                rows = slice(h * facets, (h + 1) * facets)
+                R[rows, o], R[rows, o + 1] = c / mu, s / mu
+                R[rows, o + 2], R[rows, o + 3] = -ci, sign * ci / mut
+        blocks.append(R)
+    return sp.csr_matrix(np.vstack(blocks))
+
+
+@dataclass(frozen=True, eq=False)
+class QpStructure:
+    """The constant part of the pyramid QP of one contact-model list."""
+
+    stack: BalanceStack  # [G; C]
+    C: np.ndarray  # dense pyramid rows (proxsuite)
+    n_in: int
+
+
+def qp_structure(problem: GraspProblem, facets: int) -> QpStructure:
+    C = pyramid_rows(problem, facets)
+    return QpStructure(BalanceStack(C), C.toarray(), C.shape[0])
+
+
+def _options(name: str, options: dict) -> tuple[int, float]:
+    facets = options.get("facets", 8)
+    if isinstance(facets, bool) or not isinstance(facets, (int, np.integer)) or facets < 3:
+        raise GfobenchError(f"{name}: facets must be an integer >= 3, got {facets!r}")
+    w = float(options.get("normal_weight", 0.0))
+    if not math.isfinite(w):
+        raise GfobenchError(f"{name}: normal_weight must be finite, got {w!r}")
+    return int(facets), w
+
+
+def qp_cost(x: np.ndarray, e0: np.ndarray, w: float) -> float:
+    """0.5 ||x||^2 + w e0^T x, the QP's own objective."""
+    return float(0.5 * x @ x + w * (e0 @ x))
+
+
+def _remaining(deadline: Deadline) -> float | None:
+    if deadline.t_end == math.inf:
+        return None
+    return max(deadline.t_end - time.perf_counter(), 1e-3)
+
+
+class _PyramidQP(Solver):
+    maxdet = False
+    strict = False
+    default_max_iter = 10_000
+
+    def __init__(self, **options: Any) -> None:
+        super().__init__(**options)
+        self.facets, self.normal_weight = _options(self.name, options)
+        self._cache: dict[tuple, Any] = {}
+
+    def setup(self, problem: GraspProblem) -> Any:
+        off = self._cache.get(problem.model_key)
+        if off is None:
+            off = self._cache[problem.model_key] = self.build(problem)
+        return off
+
+    def build(self, problem: GraspProblem) -> Any:
+        raise NotImplementedError
+
+    def output(self, problem: GraspProblem, status: str, x: Any, message: str,
+               iterations: int) -> RunOutput:
+        if status not in ("optimal", "max_iter", "time_limit") or x is None:
+            return RunOutput(status, message=message, iterations=iterations)
+        x = np.array(x, float)
+        if not np.all(np.isfinite(x)):
+            return RunOutput("failed", message=message + " (non-finite x)",
+                             iterations=iterations)
+        return RunOutput(status, x=x, message=message, iterations=iterations,
+                         own_objective=qp_cost(x, problem.weights, self.normal_weight))
+
+
+@dataclass(eq=False)
+class _OsqpOffline:
+    structure: QpStructure
+    solver: osqp.OSQP
+    rho: float
+
+
+_OSQP_STATUS = {
+    osqp.SolverStatus.OSQP_SOLVED: "optimal",
+    osqp.SolverStatus.OSQP_SOLVED_INACCURATE: "optimal",
+    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE: "infeasible",
+    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE: "infeasible",
+    osqp.SolverStatus.OSQP_MAX_ITER_REACHED: "max_iter",
+    osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED: "time_limit",
+}
+
+
+class QpOSQP(_PyramidQP):
+    name = "qp-osqp"
+    description = "minimum-norm forces in inscribed friction pyramids (linearized-cone QP), OSQP"
+
+    def build(self, problem: GraspProblem) -> _OsqpOffline:
+        s = qp_structure(problem, self.facets)
+        n, m = problem.n, s.stack.shape[0]
+        A = s.stack.matrix(np.ones((6, n)))  # placeholder G: keeps the dense pattern
+        l = np.concatenate((np.zeros(6), np.full(m - 6, -np.inf)))
+        u = np.zeros(m)
+        solver = osqp.OSQP()
+        solver.setup(sp.identity(n, format="csc"), np.zeros(n), A, l, u, verbose=False,
+                     polishing=True, warm_starting=True)
+        return _OsqpOffline(s, solver, float(solver.settings.rho))
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        off: _OsqpOffline = offline
+        solver, m = off.solver, off.structure.stack.shape[0]
+        l = np.concatenate((problem.wrench, np.full(m - 6, -np.inf)))
+        u = np.concatenate((problem.wrench, np.zeros(m - 6)))
+        solver.update(q=self.normal_weight * problem.weights, l=l, u=u,
+                      Ax=off.structure.stack.data(problem.G))
+        limit = _remaining(deadline)
+        solver.update_settings(eps_abs=tol, eps_rel=0.0, max_iter=max_iter,
+                               time_limit=1e10 if limit is None else limit, rho=off.rho)
+        x0 = np.zeros(problem.n) if start is None else np.asarray(start, float)
+        solver.warm_start(x=x0, y=np.zeros(m))
+        res = solver.solve(raise_error=False)
+        status = _OSQP_STATUS.get(res.info.status_val, "failed")
+        return self.output(problem, status, res.x, f"osqp: {res.info.status}",
+                           int(res.info.iter))
+
+
+_PROX_STATUS = {
+    "PROXQP_SOLVED": "optimal",
+    "PROXQP_PRIMAL_INFEASIBLE": "infeasible",
+    "PROXQP_MAX_ITER_REACHED": "max_iter",
+}
+
+
+@dataclass(eq=False)
+class _ProxOffline:
+    structure: QpStructure
+    qp: Any  # proxsuite.proxqp.dense.QP, initialized once; re-used through update()
+
+
+class QpProxsuite(_PyramidQP):
+    name = "qp-proxsuite"
+    description = ("minimum-norm forces in inscribed friction pyramids (linearized-cone QP), "
+                   "proxsuite")
+
+    def build(self, problem: GraspProblem) -> _ProxOffline:
+        s = qp_structure(problem, self.facets)
+        n = problem.n
+        qp = proxsuite.proxqp.dense.QP(n, 6, s.n_in)
+        qp.settings.verbose = False
+        qp.init(np.eye(n), np.zeros(n), problem.G, problem.wrench, s.C,
+                np.full(s.n_in, -1e20), np.zeros(s.n_in))
+        return _ProxOffline(s, qp)
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        qp = offline.qp
+        qp.settings.eps_abs = tol
+        qp.settings.eps_rel = 0.0
+        qp.settings.max_iter = max_iter
+        qp.settings.initial_guess = (proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
+                                     if start is None else
+                                     proxsuite.proxqp.InitialGuess.WARM_START)
+        qp.update(g=self.normal_weight * problem.weights, A=problem.G, b=problem.wrench)
+        if start is None:
+            qp.solve()
+        else:
+            qp.solve(np.asarray(start, float), None, None)
+        name = str(qp.results.info.status).rsplit(".", 1)[-1]
+        return self.output(problem, _PROX_STATUS.get(name, "failed"), qp.results.x,
+                           f"proxsuite: {name}", int(qp.results.info.iter))

@@ -1,0 +1,171 @@
+"""Minimum total normal force under the friction second-order cones, by Clarabel.
+
+``min e0^T x`` s.t. ``G x = f_o`` and, per contact, ``x_n - ||x_t||_s >= margin`` (eqs. (2)-(5)):
+the conic formulation of Boyd and Wegbreit.  In Clarabel's form ``A x + s = b, s in K``:
+
+- the balance rows ``G x + s = f_o`` with ``s`` in the zero cone;
+- PCWF: ``(x_n - margin, x_t1/mu, x_t2/mu)`` in SOC(3); SFCE: ``(x_n - margin, x_t1/mu,
+  x_t2/mu, x_tau/mu_t)`` in SOC(4); FPC: ``x_n - margin >= 0``.
+
+The cone rows depend only on the contact models and mu: they and the sparsity pattern of
+``[G; A_K]`` (G stored dense, first in every column) are built once per ``model_key`` in
+``setup``; a new grasp only writes G's values into the pattern (:class:`BalanceStack`).
+The optimum lies on the cone boundary (``strict = False``), so phi of its x is usually inf;
+with ``margin > 0`` it is finite.
+
+Tolerance mapping: ``tol_gap_abs = tol``, ``tol_gap_rel = tol / 100``,
+``tol_feas = clip(tol, 1e-12, 1e-8)`` (the gap is in Newtons of total normal force);
+``max_iter`` and the deadline pass through.  Status: Solved/AlmostSolved -> optimal,
+(Almost)PrimalInfeasible -> infeasible, MaxIterations -> max_iter, MaxTime -> time_limit,
+anything else -> failed.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+
+from gfobench.algorithms.base import Deadline, RunOutput, Solver
+from gfobench.errors import GfobenchError
+from gfobench.problems.contact import ContactModel
+from gfobench.problems.problem import GraspProblem
+
+
+class BalanceStack:
+    """The CSC pattern of ``[G; C]`` with the 6 x n block G stored dense at the top.
+
+    C is constant (one contact-model list); ``data(G)`` writes a new G into a copy of the
+    value array, so the pattern (and a solver's symbolic factorization) can be reused.
+    """
+
+    def __init__(self, C: sp.spmatrix) -> None:
+        C = sp.csc_matrix(C)
+        C.sort_indices()
+        m, n = C.shape
+        counts = np.diff(C.indptr) + 6
+        self.indptr = np.concatenate(([0], np.cumsum(counts))).astype(np.int64)
+        self.indices = np.empty(self.indptr[-1], dtype=np.int64)
+        self.base = np.zeros(self.indptr[-1])
+        for j in range(n):
+            a, b = self.indptr[j], self.indptr[j + 1]
+            ca, cb = C.indptr[j], C.indptr[j + 1]
+            self.indices[a : a + 6] = np.arange(6)
+            self.indices[a + 6 : b] = C.indices[ca:cb] + 6
+            self.base[a + 6 : b] = C.data[ca:cb]
+        self.g_pos = self.indptr[:-1][None, :] + np.arange(6)[:, None]  # (6, n) -> data index
+        self.shape = (m + 6, n)
+
+    def data(self, G: np.ndarray) -> np.ndarray:
+        d = self.base.copy()
+        d[self.g_pos] = G
+        return d
+
+    def matrix(self, G: np.ndarray) -> sp.csc_matrix:
+        return sp.csc_matrix((self.data(G), self.indices.copy(), self.indptr.copy()),
+                             shape=self.shape)
+
+
+def clarabel_settings(tol: float, max_iter: int, deadline: Deadline) -> clarabel.DefaultSettings:
+    """Clarabel settings from the harness's tol / max_iter / deadline (module docstring)."""
+    st = clarabel.DefaultSettings()
+    st.verbose = False
+    st.tol_gap_abs = tol
+    st.tol_gap_rel = tol / 100
+    st.tol_feas = min(max(tol, 1e-12), 1e-8)
+    st.max_iter = max_iter
+    if deadline.t_end != math.inf:
+        st.time_limit = max(deadline.t_end - time.perf_counter(), 1e-3)
+    return st
+
+
+_STATUS = {
+    "Solved": "optimal",
+    "AlmostSolved": "optimal",
+    "PrimalInfeasible": "infeasible",
+    "AlmostPrimalInfeasible": "infeasible",
+    "MaxIterations": "max_iter",
+    "MaxTime": "time_limit",
+}
+
+
+def clarabel_status(status: object) -> str:
+    return _STATUS.get(str(status), "failed")
+
+
+@dataclass(frozen=True, eq=False)
+class SocpStructure:
+    """The constant part of the SOCP of one contact-model list."""
+
+    stack: BalanceStack  # [G; A_K]
+    normal_rows: np.ndarray  # rows of A_K whose b entry is -margin
+    cones: list
+    P: sp.csc_matrix  # zero n x n
+
+
+def socp_structure(problem: GraspProblem) -> SocpStructure:
+    """A_K and the cones: s = b - A x is (x_n - margin, x_t/mu[, x_tau/mu_t]) per contact."""
+    n = problem.n
+    rows, cols, vals, normal_rows, cones = [], [], [], [], []
+    r = 0
+    for i, (m, o) in enumerate(zip(problem.models, problem.lmi.offsets, strict=True)):
+        entries = [(o + m.normal_slot, 1.0)]
+        if m is not ContactModel.FPC:
+            entries += [(o, 1.0 / problem.mu[i]), (o + 1, 1.0 / problem.mu[i])]
+        if m is ContactModel.SFCE:
+            entries.append((o + 3, 1.0 / problem.mu_t[i]))
+        for k, (col, v) in enumerate(entries):
+            rows.append(r + k)
+            cols.append(col)
+            vals.append(-v)
+        normal_rows.append(r)
+        cones.append(clarabel.NonnegativeConeT(1) if m is ContactModel.FPC
+                     else clarabel.SecondOrderConeT(len(entries)))
+        r += len(entries)
+    A_K = sp.csc_matrix((vals, (rows, cols)), shape=(r, n))
+    return SocpStructure(BalanceStack(A_K), np.array(normal_rows, dtype=int) + 6,
+                         [clarabel.ZeroConeT(6), *cones], sp.csc_matrix((n, n)))
+
+
+class SocpClarabel(Solver):
+    name = "socp-clarabel"
+    description = "minimum total normal force under the friction SOCs (Boyd-Wegbreit), Clarabel"
+    maxdet = False
+    strict = False
+    default_max_iter = 200
+
+    def __init__(self, **options: Any) -> None:
+        super().__init__(**options)
+        self.margin = float(options.get("margin", 0.0))
+        if not (self.margin >= 0 and math.isfinite(self.margin)):
+            raise GfobenchError(f"socp-clarabel: margin must be a finite number >= 0, "
+                                f"got {options.get('margin')!r}")
+        self._cache: dict[tuple, SocpStructure] = {}
+
+    def setup(self, problem: GraspProblem) -> SocpStructure:
+        s = self._cache.get(problem.model_key)
+        if s is None:
+            s = self._cache[problem.model_key] = socp_structure(problem)
+        return s
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        s: SocpStructure = offline
+        A = s.stack.matrix(problem.G)
+        b = np.zeros(A.shape[0])
+        b[:6] = problem.wrench
+        b[s.normal_rows] = -self.margin
+        solver = clarabel.DefaultSolver(s.P, problem.weights, A, b, s.cones,
+                                        clarabel_settings(tol, max_iter, deadline))
+        sol = solver.solve()
+        status = clarabel_status(sol.status)
+        x = np.array(sol.x, float) if status in ("optimal", "max_iter", "time_limit") else None
+        if x is not None and not np.all(np.isfinite(x)):
+            x = None
+        own = float(problem.weights @ x) if x is not None else None
+        return RunOutput(status, x=x, message=f"clarabel: {sol.status}",
+                         iterations=int(sol.iterations), own_objective=own)
