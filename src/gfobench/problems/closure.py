@@ -8,11 +8,12 @@ and the grasp is force closure iff rank G = 6 and t* > ``TOL``.  The bound on x_
 the homogeneous problem bounded; t = 0 at x = 0 keeps it feasible.
 
 Every block Q_i(x_i) is the arrow matrix [[z_n I, w], [w^T, z_n]] of z = D x (D: mu on x_n,
-mu / mu_t on x_tau, 1 elsewhere; conventions.md section 2), so the cvxpy problem depends
-only on how many contacts have each block size.  It is built once per such pattern, with
-contacts reordered by block size, and re-solved for every grasp with two Parameters: A
-(6 x n, orthonormal rows spanning the rows of G D^-1, so A z = 0 iff G x = 0) and the bounds
-z_n <= mu_i.
+mu / mu_t on x_tau, 1 elsewhere; conventions.md section 2).  Each contact gets the 4 x 4 arrow
+of (z_t1, z_t2, z_n, z_tau), the components its model lacks held at 0 (which leaves the
+block's eigenvalues those of Q_i), so the cvxpy problem depends only on the number of
+contacts k: it is built once per k and re-solved for every grasp with three Parameters:
+A (6 x 4k, orthonormal rows spanning the rows of G D^-1, so A z = 0 iff G x = 0), the mask
+of absent components, and the bounds z_n <= mu_i (x_n <= 1).
 """
 
 from __future__ import annotations
@@ -28,62 +29,50 @@ from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
 
 TOL = 1e-6  # t* above this (in N, with x_n <= 1) means an internal force inside every cone
-_SIZES = (1, 3, 4)  # FPC, PCWF, SFCE
+MAX_CACHED = 64  # cvxpy problems kept, one per number of contacts
 
 
 @dataclass(frozen=True, eq=False)
 class _ClosureLMI:
-    """The cached cvxpy problem for one block-size pattern."""
+    """The cached cvxpy problem for k contacts."""
 
     problem: cp.Problem
-    A: cp.Parameter  # (6, n)
+    A: cp.Parameter  # (6, 4k)
+    absent: cp.Parameter  # (4k,), 1 on the components a contact's model lacks
     cap: cp.Parameter  # (k,), upper bound of z_n = mu_i x_n
     t: cp.Variable
 
 
-def _arrow(z: cp.Expression, t: cp.Variable, o: int, s: int) -> cp.Expression:
-    """Q_i - t I for the block at offset o of size s, in z = D x (normal slot 2)."""
+def _arrow(z: cp.Expression, t: cp.Variable, o: int) -> cp.Expression:
+    """Q_i - t I: the 4 x 4 arrow of z[o:o + 4] = (z_t1, z_t2, z_n, z_tau), minus t I."""
     d = z[o + 2] - t
-    w = [z[o], z[o + 1]] + ([z[o + 3]] if s == 4 else [])
-    rows = []
-    for r in range(s - 1):
-        row = [d if c == r else 0 for c in range(s - 1)]
-        rows.append(row + [w[r]])
-    rows.append(w + [d])
-    return cp.bmat(rows)
+    w = [z[o], z[o + 1], z[o + 3]]
+    return cp.bmat([[d, 0, 0, w[0]], [0, d, 0, w[1]], [0, 0, d, w[2]], [*w, d]])
 
 
-@lru_cache(maxsize=64)
-def _closure_lmi(counts: tuple[int, int, int]) -> _ClosureLMI:
-    """Build max t s.t. Q_i(z) - t I >= 0, A z = 0, z_n <= cap for contacts sorted by size."""
-    sizes = [s for s, c in zip(_SIZES, counts, strict=True) for _ in range(c)]
-    n, k = sum(sizes), len(sizes)
-    z, t = cp.Variable(n), cp.Variable()
-    A, cap = cp.Parameter((6, n)), cp.Parameter(k, nonneg=True)
-    cons = [A @ z == 0]
-    normals, o = [], 0
-    for s in sizes:
-        if s == 1:
-            normals.append(o)
-            cons.append(z[o] >= t)
-        else:
-            normals.append(o + 2)
-            cons.append(_arrow(z, t, o, s) >> 0)
-        o += s
-    cons.append(z[normals] <= cap)
-    return _ClosureLMI(cp.Problem(cp.Maximize(t), cons), A, cap, t)
+@lru_cache(maxsize=MAX_CACHED)
+def _closure_lmi(k: int) -> _ClosureLMI:
+    """max t s.t. Q_i(z) - t I >= 0, A z = 0, absent components 0, z_n <= cap."""
+    z, t = cp.Variable(4 * k), cp.Variable()
+    A, cap = cp.Parameter((6, 4 * k)), cp.Parameter(k, nonneg=True)
+    absent = cp.Parameter(4 * k, nonneg=True)
+    cons = [A @ z == 0, cp.multiply(absent, z) == 0, z[2::4] <= cap]
+    cons += [_arrow(z, t, 4 * i) >> 0 for i in range(k)]
+    return _ClosureLMI(cp.Problem(cp.Maximize(t), cons), A, absent, cap, t)
 
 
-def _scaling(problem: GraspProblem) -> np.ndarray:
-    """The diagonal of D with z = D x (Q_i is the arrow matrix of z_i)."""
-    d = np.ones(problem.n)
-    for o, c in zip(problem.lmi.offsets, problem.contacts, strict=True):
+def _slots(problem: GraspProblem) -> tuple[np.ndarray, np.ndarray]:
+    """Where each x component sits in z (4 slots per contact), and D's diagonal."""
+    slots, d = np.empty(problem.n, int), np.ones(problem.n)
+    for i, (o, c) in enumerate(zip(problem.lmi.offsets, problem.contacts, strict=True)):
         if c.model is ContactModel.FPC:
+            slots[o] = 4 * i + 2
             continue
+        slots[o : o + c.model.size] = 4 * i + np.arange(c.model.size)
         d[o + 2] = c.mu
         if c.model is ContactModel.SFCE:
             d[o + 3] = c.mu / c.mu_torsion  # type: ignore[operator]
-    return d
+    return slots, d
 
 
 def closure_margin(problem: GraspProblem) -> float:
@@ -93,18 +82,16 @@ def closure_margin(problem: GraspProblem) -> float:
     """
     if problem.rank_G < 6:
         return 0.0
-    sizes = np.array(problem.lmi.sizes)
-    order = np.argsort(sizes, kind="stable")
-    cols = np.concatenate([np.arange(o, o + s) for o, s in
-                           zip(np.array(problem.lmi.offsets)[order], sizes[order], strict=True)])
-    d = _scaling(problem)
-    A = (problem.G / d)[:, cols]
-    A = np.linalg.svd(A, full_matrices=False)[2][:6]
-    cap = np.where(sizes == 1, 1.0, problem.mu)[order]
-    counts = tuple(int(np.sum(sizes == s)) for s in _SIZES)
-    lmi = _closure_lmi(counts)
-    lmi.A.value = A
-    lmi.cap.value = cap
+    k = problem.k
+    slots, d = _slots(problem)
+    A = np.zeros((6, 4 * k))
+    A[:, slots] = problem.G / d
+    absent = np.ones(4 * k)
+    absent[slots] = 0.0
+    lmi = _closure_lmi(k)
+    lmi.A.value = np.linalg.svd(A, full_matrices=False)[2][:6]
+    lmi.absent.value = absent
+    lmi.cap.value = np.where(problem.mu > 0, problem.mu, 1.0)
     try:
         lmi.problem.solve(solver=cp.CLARABEL)
     except cp.SolverError as exc:
