@@ -15,8 +15,10 @@ Tolerance mapping (``tol`` is the target absolute suboptimality in phi):
   ``tol_gap_rel = tol / 100`` (so the relative rule only stops early once |phi| > 100) and
   ``tol_feas = clip(tol, 1e-12, 1e-8)``; ``max_iter`` and the deadline pass through.
 - SCS stops when its residuals and gap are below ``eps_abs + eps_rel * scale``: we set
-  ``eps_abs = tol`` and ``eps_rel = tol / 100``, ``max_iters = max_iter``, the deadline as
-  ``time_limit_secs``.  SCS is first order: its default ``tol`` is 1e-6.
+  ``eps_abs = min(tol, 1e-7)`` (SCS has one tolerance for residuals and gap; the cap keeps
+  the balance residual within the harness's 1e-6 at every setting), ``eps_rel = eps_abs / 100``,
+  ``max_iters = max_iter``, the deadline as ``time_limit_secs``.  SCS is first order: its
+  default ``tol`` is 1e-6.
 
 Status mapping: cvxpy ``optimal``/``optimal_inaccurate`` -> ``optimal`` (the harness verifies
 the point independently), unless the iteration or time limit was reached (``max_iter`` /
@@ -38,6 +40,8 @@ import scipy.sparse as sp
 from gfobench.algorithms.base import Deadline, RunOutput, Solver
 from gfobench.problems.grasp import BlockLMI
 from gfobench.problems.problem import GraspProblem
+
+CACHE_SIZE = 64  # compiled problems kept per solver instance (one per contact-model list)
 
 
 def lmi_blocks(lmi: BlockLMI, x: cp.Expression) -> list[tuple[int, cp.Expression]]:
@@ -130,6 +134,8 @@ class _CvxpyMaxdet(Solver):
             model = build_maxdet(problem.lmi)
             model.assign(problem)  # DPP compilation needs values; run() sets them again
             model.problem.get_problem_data(self.solver)
+            if len(self._cache) >= CACHE_SIZE:  # random mu makes many keys: keep the newest
+                self._cache.pop(next(iter(self._cache)))
             self._cache[problem.model_key] = model
         return model
 
@@ -159,6 +165,8 @@ class CvxpyClarabel(_CvxpyMaxdet):
     description = "max-det problem via cvxpy log_det (Parameters, built once) solved by Clarabel"
     solver = cp.CLARABEL
     default_max_iter = 200
+    stopping = ("Stopping: Clarabel tol_gap_abs = tol, tol_gap_rel = tol/100, "
+                "tol_feas = clip(tol, 1e-12, 1e-8); max_iter and time limit pass through.")
 
     def solver_options(self, tol, max_iter, time_limit):
         opts = {"tol_gap_abs": tol, "tol_gap_rel": tol / 100,
@@ -174,9 +182,12 @@ class CvxpySCS(_CvxpyMaxdet):
     solver = cp.SCS
     default_tol = 1e-6
     default_max_iter = 100_000
+    stopping = ("Stopping: SCS eps_abs = min(tol, 1e-7), eps_rel = eps_abs/100 (one tolerance for "
+                "residuals and gap); max_iters = max_iter, time_limit_secs from the deadline.")
 
     def solver_options(self, tol, max_iter, time_limit):
-        opts = {"eps_abs": tol, "eps_rel": tol / 100, "max_iters": max_iter}
+        eps = min(tol, 1e-7)
+        opts = {"eps_abs": eps, "eps_rel": eps / 100, "max_iters": max_iter}
         if time_limit is not None:
             opts["time_limit_secs"] = time_limit
         return opts

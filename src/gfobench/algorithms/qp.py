@@ -19,13 +19,19 @@ The constraint structure ``[G; C]`` (G dense at the top, C the constant pyramid 
 built once per ``(model_key, facets)`` in ``setup`` together with the solver object; a new
 grasp only updates G's values, ``f_o`` and ``q``.
 
-Tolerance mapping: OSQP ``eps_abs = tol``, ``eps_rel = 0``, polishing on (which recovers
-the active-set solution to machine precision), ``max_iter`` and ``time_limit`` from the
-harness; every solve is cold (x, y = 0 unless ``start`` is given; rho reset) so results do
-not depend on the order of the problems.  proxsuite (dense ProxQP): ``eps_abs = tol``,
-``eps_rel = 0``, ``max_iter``, no initial guess unless ``start`` is given.
+Tolerance mapping: the QP does not minimize phi, so ``tol`` only sets the solvers' own
+residual tolerance, capped at ``FEAS_CAP = 1e-7`` so that the harness's balance (1e-6) and
+cone (1e-7) checks hold at every setting: ``eps = min(tol, 1e-7)``.  OSQP: ``eps_abs = eps``,
+``eps_rel = 0``, polishing on (it recovers the active-set solution to machine precision when
+it succeeds), ``max_iter`` (default 50000: ADMM needs ~1000 iterations on typical grasps)
+and ``time_limit`` from the harness; every solve is cold (x, y = 0 unless ``start`` is given;
+rho reset) so results do not depend on the order of the problems.  proxsuite (dense
+ProxQP): ``eps_abs = eps``, ``eps_rel = 0``, ``max_iter``, no initial guess unless ``start``
+is given; both infeasibility thresholds 1e-8 (the default 1e-4 declares badly scaled but
+feasible grasps infeasible).
 Status: solved -> optimal, (primal) infeasible -> infeasible, iteration limit -> max_iter,
-time limit -> time_limit, anything else -> failed.
+time limit -> time_limit, anything else -> failed; an "inaccurate" OSQP status returned at
+the iteration limit counts as max_iter.
 """
 
 from __future__ import annotations
@@ -41,10 +47,13 @@ import proxsuite
 import scipy.sparse as sp
 
 from gfobench.algorithms.base import Deadline, RunOutput, Solver
-from gfobench.algorithms.socp import BalanceStack
+from gfobench.algorithms.socp import CACHE_SIZE, BalanceStack
 from gfobench.errors import GfobenchError
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
+
+FEAS_CAP = 1e-7  # residual tolerance never looser than this (module docstring)
+EPS_INFEASIBLE = 1e-8  # proxsuite's infeasibility thresholds (its default 1e-4 misfires)
 
 
 def pyramid_rows(problem: GraspProblem, facets: int) -> sp.csr_matrix:
@@ -119,6 +128,8 @@ class _PyramidQP(Solver):
     def setup(self, problem: GraspProblem) -> Any:
         off = self._cache.get(problem.model_key)
         if off is None:
+            if len(self._cache) >= CACHE_SIZE:
+                self._cache.pop(next(iter(self._cache)))
             off = self._cache[problem.model_key] = self.build(problem)
         return off
 
@@ -157,6 +168,9 @@ _OSQP_STATUS = {
 class QpOSQP(_PyramidQP):
     name = "qp-osqp"
     description = "minimum-norm forces in inscribed friction pyramids (linearized-cone QP), OSQP"
+    default_max_iter = 50_000
+    stopping = ("Stopping: OSQP eps_abs = min(tol, 1e-7), eps_rel = 0, polishing on (the QP does "
+                "not minimize phi: tol only sets its residual tolerance).")
 
     def build(self, problem: GraspProblem) -> _OsqpOffline:
         s = qp_structure(problem, self.facets)
@@ -177,12 +191,14 @@ class QpOSQP(_PyramidQP):
         solver.update(q=self.normal_weight * problem.weights, l=l, u=u,
                       Ax=off.structure.stack.data(problem.G))
         limit = _remaining(deadline)
-        solver.update_settings(eps_abs=tol, eps_rel=0.0, max_iter=max_iter,
+        solver.update_settings(eps_abs=min(tol, FEAS_CAP), eps_rel=0.0, max_iter=max_iter,
                                time_limit=1e10 if limit is None else limit, rho=off.rho)
         x0 = np.zeros(problem.n) if start is None else np.asarray(start, float)
         solver.warm_start(x=x0, y=np.zeros(m))
         res = solver.solve(raise_error=False)
         status = _OSQP_STATUS.get(res.info.status_val, "failed")
+        if "inaccurate" in str(res.info.status) and res.info.iter >= max_iter:
+            status = "max_iter"
         return self.output(problem, status, res.x, f"osqp: {res.info.status}",
                            int(res.info.iter))
 
@@ -204,6 +220,8 @@ class QpProxsuite(_PyramidQP):
     name = "qp-proxsuite"
     description = ("minimum-norm forces in inscribed friction pyramids (linearized-cone QP), "
                    "proxsuite")
+    stopping = ("Stopping: ProxQP eps_abs = min(tol, 1e-7), eps_rel = 0, infeasibility "
+                "thresholds 1e-8 (the QP does not minimize phi: tol only sets its residuals).")
 
     def build(self, problem: GraspProblem) -> _ProxOffline:
         s = qp_structure(problem, self.facets)
@@ -216,9 +234,10 @@ class QpProxsuite(_PyramidQP):
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
         qp = offline.qp
-        qp.settings.eps_abs = tol
+        qp.settings.eps_abs = min(tol, FEAS_CAP)
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = max_iter
+        qp.settings.eps_primal_inf = qp.settings.eps_dual_inf = EPS_INFEASIBLE
         qp.settings.initial_guess = (proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
                                      if start is None else
                                      proxsuite.proxqp.InitialGuess.WARM_START)

@@ -36,6 +36,8 @@ from gfobench.errors import GfobenchError
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
 
+CACHE_SIZE = 256  # structures kept per solver instance (one per contact-model list)
+
 
 class BalanceStack:
     """The CSC pattern of ``[G; C]`` with the 6 x n block G stored dense at the top.
@@ -138,6 +140,8 @@ class SocpClarabel(Solver):
     maxdet = False
     strict = False
     default_max_iter = 200
+    stopping = ("Stopping: Clarabel tol_gap_abs = tol, tol_gap_rel = tol/100 (gap in N of total "
+                "normal force), tol_feas = clip(tol, 1e-12, 1e-8).")
 
     def __init__(self, **options: Any) -> None:
         super().__init__(**options)
@@ -150,6 +154,8 @@ class SocpClarabel(Solver):
     def setup(self, problem: GraspProblem) -> SocpStructure:
         s = self._cache.get(problem.model_key)
         if s is None:
+            if len(self._cache) >= CACHE_SIZE:
+                self._cache.pop(next(iter(self._cache)))
             s = self._cache[problem.model_key] = socp_structure(problem)
         return s
 
