@@ -43,3 +43,25 @@ def test_every_algorithm_says_infeasible_on_the_infeasible_set(algorithm, infeas
         assert r.status == "infeasible", (p.name, r.status, r.message)
         assert r.x is None or np.all(np.isfinite(r.x))
         assert not math.isnan(r.objective)
+
+
+def test_singular_configuration_means_identity_is_an_internal_force(singular):
+    from gfobench.problems.grasp import singular_direction
+
+    for p in singular:
+        y_I = singular_direction(p.lmi, p.V)
+        assert y_I is not None, p.name
+        np.testing.assert_allclose(p.Q(p.V @ y_I), np.eye(p.n), atol=1e-8)
+        np.testing.assert_allclose(p.G @ (p.V @ y_I), 0.0, atol=1e-10)
+
+
+def test_gradient_method_from_zero_reaches_a_feasible_point_on_singular_grasps(singular):
+    """Algorithm 1 from y(0) = 0 with the Polyak step (the paper's own start)."""
+    solved = 0
+    for p in singular:
+        r = algorithms.get("gradient", N=5000).solve(p)
+        assert r.status in ("optimal", "max_iter"), (p.name, r.status)
+        if r.status == "optimal":
+            solved += 1
+            assert p.min_eig(r.x) > 0
+    assert solved >= len(singular) // 2

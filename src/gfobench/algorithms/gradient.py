@@ -1,6 +1,7 @@
 """Algorithm 1 alone: ascent on the minimal eigenvalue of Q~(y) (Theorem 1) to a strictly
 feasible point; works where HTL phase I is singular.  Options: h (step; None = scale-free
-automatic), delta (stall tolerance), N (max steps; also ``max_iter``), adaptive (grow/halve h).
+Polyak step along the steepest ascent direction, see ``min_eig_ascent``), delta (stall
+tolerance), N (max steps; also ``max_iter``), y0 (start; default 0 as in Example 2).
 
 A strictly feasible point is the result (``maxdet = False``).  lambda_min(Q~(y)) is concave
 in y, so when the ascent fails the grasp is probably infeasible; the status says
@@ -29,8 +30,7 @@ class Gradient(Solver):
         opts = self.options
         gr = min_eig_ascent(problem.lmi, problem.x0, problem.V, opts.get("y0"),
                             h=opts.get("h"), delta=opts.get("delta", 1e-9),
-                            N=opts.get("N", max_iter), adaptive=opts.get("adaptive", True),
-                            deadline=deadline)
+                            N=opts.get("N", max_iter), deadline=deadline)
         if gr.status == "optimal":
             return RunOutput("optimal", problem.x0 + problem.V @ gr.y, gr.y, gr.message,
                              gr.iterations, own_objective=gr.lam)

@@ -9,7 +9,7 @@ import numpy as np
 
 from gfobench.algorithms.base import Deadline
 from gfobench.algorithms.newton import htl_phase1, min_eig_ascent
-from gfobench.problems.grasp import is_singular
+from gfobench.problems.grasp import singular_direction
 from gfobench.problems.problem import GraspProblem
 
 
@@ -53,8 +53,16 @@ def initial_point(
     max_iter: int = 500,
     deadline: Deadline | None = None,
     h: float | None = None,
+    gradient_start: str = "identity",
 ) -> InitialPoint:
-    """A strictly feasible x (Q(x) > 0, G x = f_o), or a status saying why there is none."""
+    """A strictly feasible x (Q(x) > 0, G x = f_o), or a status saying why there is none.
+
+    Where phase I is singular, Algorithm 1 runs from ``gradient_start``: ``"identity"``
+    (default) takes y(0) on the direction y_I with Q(V y_I) = I that the rank test finds,
+    scaled so that lambda_min(Q~(y(0))) = 0 - the ascent then needs at most a step or two;
+    ``"zero"`` is the paper's y(0) = 0 (Example 2), which on hard grasps needs hundreds of
+    steps.
+    """
     bad = infeasible_balance(problem)
     if bad is not None:
         return bad
@@ -62,11 +70,17 @@ def initial_point(
     y = warm_start(problem, start)
     if y is not None:
         return InitialPoint("optimal", x0 + V @ y, y, "start", 0, "warm start")
-    if not is_singular(problem.lmi, V):  # Algorithm 2 step 4 (rank test, on-line)
+    y_I = singular_direction(problem.lmi, V)  # Algorithm 2 step 4: the rank test, on-line
+    if y_I is None:
         ph = htl_phase1(problem.lmi, x0, V, max_iter=max_iter, deadline=deadline)
         x = x0 + V @ ph.y if ph.status == "optimal" else None
         return InitialPoint(ph.status, x, ph.y, "phase1", ph.iterations, ph.message)
-    gr = min_eig_ascent(problem.lmi, x0, V, h=h, N=max_iter, adaptive=True, deadline=deadline)
+    y0 = None
+    if gradient_start == "identity":
+        lam0 = problem.min_eig(x0)
+        y0 = (-lam0 + 0.1 * abs(lam0)) * y_I  # Q~(y0) = G~0 + (0.1|lam0| - lam0) I > 0
+    gr = min_eig_ascent(problem.lmi, x0, V, y0, h=h, N=max_iter, deadline=deadline)
     x = x0 + V @ gr.y if gr.status == "optimal" else None
     return InitialPoint(gr.status, x, gr.y, "gradient", gr.iterations,
-                        "singular phase I, gradient method: " + gr.message)
+                        f"singular phase I, gradient method from y(0) = {gradient_start}: "
+                        + gr.message)

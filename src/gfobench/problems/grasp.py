@@ -177,11 +177,18 @@ def reduced_full(lmi: BlockLMI, x0: np.ndarray, V: np.ndarray) -> np.ndarray:
     return np.stack([lmi.full(X[:, j]) for j in range(X.shape[1])])
 
 
-def is_singular(lmi: BlockLMI, V: np.ndarray, rtol: float = 1e-9) -> bool:
-    """HTL phase I is singular iff rank [vec G~1 ... vec G~m vec I] < m + 1 (Section III.A)."""
+def singular_direction(lmi: BlockLMI, V: np.ndarray, rtol: float = 1e-9) -> np.ndarray | None:
+    """The rank test of Section III.A: None when [vec G~1 ... vec G~m vec I] has full rank
+    m + 1, else y_I with Q(V y_I) = I.
+
+    The G~j are independent (x -> Q(x) is injective and V has full column rank), so any
+    dependency involves I: a singular configuration is exactly one where the identity is
+    an internal-force direction, and x0 + s V y_I is strictly feasible for
+    s > -lambda_min(G~0).
+    """
     m = V.shape[1]
     if m == 0:
-        return False
+        return None
     cols = []
     for g, Gt in zip(lmi.groups, reduced_basis(lmi, np.zeros(V.shape[0]), V), strict=True):
         # vec of each block, G~1..G~m then I, stacked over the blocks of the group
@@ -189,5 +196,13 @@ def is_singular(lmi: BlockLMI, V: np.ndarray, rtol: float = 1e-9) -> bool:
         eye = np.broadcast_to(np.eye(g.s).reshape(1, 1, -1), (len(g.contacts), 1, g.s * g.s))
         cols.append(np.concatenate((vecs, eye), axis=1).transpose(0, 2, 1).reshape(-1, m + 1))
     A = np.vstack(cols)
-    S = np.linalg.svd(A, compute_uv=False)
-    return int(np.sum(S > rtol * S[0])) < m + 1
+    _, S, Vt = np.linalg.svd(A, full_matrices=False)
+    if int(np.sum(S > rtol * S[0])) == m + 1:
+        return None
+    alpha, beta = Vt[-1, :m], Vt[-1, m]
+    return -alpha / beta
+
+
+def is_singular(lmi: BlockLMI, V: np.ndarray, rtol: float = 1e-9) -> bool:
+    """HTL phase I is singular iff rank [vec G~1 ... vec G~m vec I] < m + 1 (Section III.A)."""
+    return singular_direction(lmi, V, rtol) is not None
