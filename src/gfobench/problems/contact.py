@@ -80,10 +80,16 @@ def _positive(value: object, where: str, field: str) -> float:
 
 
 def _unit(v: np.ndarray) -> tuple[np.ndarray, float]:
-    """v / |v| and |v|, without overflow for huge entries (zero vector: (v, 0.0))."""
+    """v / |v| and |v|, without overflow for huge entries (zero vector: (v, 0.0)).
+
+    A vector already of unit length (to 2 ulp) is returned as is, so reading a written
+    file gives back the same numbers.
+    """
     scale = float(np.max(np.abs(v)))
     if scale == 0.0:
         return v, 0.0
+    if scale <= 1.0 and abs(float(v @ v) - 1.0) <= 4.5e-16:
+        return v, 1.0
     u = v / scale
     r = float(np.linalg.norm(u))
     return u / r, scale * r

@@ -60,8 +60,9 @@ def problems_from_json(data: object, source: str = "problem") -> list[GraspProbl
     out = []
     for j, item in enumerate(data):
         label = f"problem {j}"
-        if isinstance(item, Mapping) and isinstance(item.get("name"), str) and item["name"]:
-            label += f" ({item['name']})"
+        name = item.get("name") if isinstance(item, Mapping) else None
+        if isinstance(name, str) and name.split():
+            label += f" ({' '.join(name.split())[:60]})"
         out.append(_problem(item, f"{source}: {label}"))
     return out
 

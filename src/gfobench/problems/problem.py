@@ -73,7 +73,7 @@ class GraspProblem:
             raise InvalidProblem(f"a problem must be a JSON object, got {type(data).__name__}")
         unknown = set(data) - {"name", "contacts", "wrench", "e0"}
         if unknown:
-            raise InvalidProblem(f"unknown field(s): {', '.join(sorted(map(str, unknown)))}")
+            raise InvalidProblem(f"unknown field(s): {', '.join(sorted(map(repr, unknown)))}")
         raw = data.get("contacts")
         if not isinstance(raw, list) or not raw:
             raise InvalidProblem("contacts: must be a non-empty list")
@@ -83,7 +83,8 @@ class GraspProblem:
                 raise InvalidProblem(f"contact {i}: must be an object, got {c!r}")
             extra = set(c) - {"position", "normal", "tangent", "model", "mu", "mu_torsion"}
             if extra:
-                raise InvalidProblem(f"contact {i}: unknown field(s) {', '.join(sorted(extra))}")
+                raise InvalidProblem(f"contact {i}: unknown field(s) "
+                                     f"{', '.join(sorted(map(repr, extra)))}")
             for field in ("position", "normal"):
                 if field not in c:
                     raise InvalidProblem(f"contact {i}: {field} is missing")
