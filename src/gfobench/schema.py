@@ -35,9 +35,13 @@ class Schema:
     columns: tuple[tuple[str, str], ...]
     key: tuple[str, ...]
 
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_names", tuple(c for c, _ in self.columns))
+        object.__setattr__(self, "_name_set", frozenset(self._names))
+
     @property
     def names(self) -> list[str]:
-        return [c for c, _ in self.columns]
+        return list(self._names)
 
     @property
     def arrow(self) -> pa.Schema:
@@ -45,9 +49,9 @@ class Schema:
 
     def check_row(self, row: Mapping[str, object]) -> dict:
         """The row as plain Python values in column order; SchemaError if it does not fit."""
-        missing = [c for c in self.names if c not in row]
-        extra = [c for c in row if c not in self.names]
-        if missing or extra:
+        if len(row) != len(self._names) or not self._name_set.issuperset(row):
+            missing = [c for c in self._names if c not in row]
+            extra = [c for c in row if c not in self._name_set]
             raise SchemaError(
                 f"{self.name} row: missing {missing or 'nothing'}, unexpected {extra or 'nothing'}"
             )
@@ -94,10 +98,17 @@ class Schema:
         arrays = [pa.array(df[c].tolist(), type=_ARROW[t]) for c, t in self.columns]
         return pa.Table.from_arrays(arrays, schema=self.arrow)
 
-    def frame(self, rows: Iterable[Mapping[str, object]]) -> pd.DataFrame:
-        """A checked frame from rows (an empty frame keeps the dtypes)."""
-        checked = [self.check_row(r) for r in rows]
-        data = {c: [r[c] for r in checked] for c in self.names}
+    def arrow_rows(self, rows: Iterable[Mapping[str, object]], *, checked: bool = False
+                   ) -> pa.Table:
+        """A pyarrow table with exactly this schema from rows (checked unless ``checked``)."""
+        rows = list(rows) if checked else [self.check_row(r) for r in rows]
+        return pa.Table.from_pylist(rows, schema=self.arrow)
+
+    def frame(self, rows: Iterable[Mapping[str, object]], *, checked: bool = False
+              ) -> pd.DataFrame:
+        """A frame from rows (checked unless ``checked``); an empty frame keeps the dtypes."""
+        rows = list(rows) if checked else [self.check_row(r) for r in rows]
+        data = {c: [r[c] for r in rows] for c in self._names}
         cols = {}
         for c, t in self.columns:
             cols[c] = pd.Series(data[c], dtype=object if t in ("string", "list") else t)

@@ -21,19 +21,28 @@ class Setting:
     tol: float  # target accuracy in phi, passed as ``tol`` to Solver.solve
     max_iter: int | None  # None: the algorithm's own ``default_max_iter``
     time_limit: float  # seconds per solve, passed as ``time_limit``
-    verify_tol: float  # gap allowed by gfobench.verify before "optimal" becomes "wrong"
     description: str
 
 
 SETTINGS: dict[str, Setting] = {
     s.name: s
     for s in (
-        Setting("low", 1e-4, None, 2.0, 1e-3, "control-loop accuracy: phi within 1e-4"),
-        Setting("mid", 1e-6, None, 2.0, 1e-5, "default: phi within 1e-6"),
-        Setting("high", 1e-9, None, 5.0, 1e-7, "reference-like accuracy: phi within 1e-9"),
+        Setting("low", 1e-4, None, 1.0, "control-loop accuracy: phi within 1e-4"),
+        Setting("mid", 1e-6, None, 1.0, "the default: phi within 1e-6"),
+        Setting("high", 1e-9, None, 1.0, "reference-like accuracy: phi within 1e-9"),
     )
 }
-DEFAULT_SETTINGS: tuple[str, ...] = ("mid",)
+DEFAULT_SETTINGS: tuple[str, ...] = tuple(SETTINGS)
+
+
+def effective(name: str, time_limit_cap: float | None = None) -> Setting:
+    """The setting ``name`` with its time limit capped (``--quick`` caps it)."""
+    from dataclasses import replace
+
+    s = get(name)
+    if time_limit_cap is not None and time_limit_cap < s.time_limit:
+        s = replace(s, time_limit=time_limit_cap)
+    return s
 
 
 def get(name: str) -> Setting:
@@ -44,3 +53,26 @@ def get(name: str) -> Setting:
         raise GfobenchError(
             f"unknown settings {name!r}; choose from {', '.join(SETTINGS)}"
         ) from None
+
+
+def stopping_doc(solver_cls: type) -> str:
+    """How an algorithm maps ``tol`` onto its own stopping rule, from its ``stopping``
+    attribute, else the "Stopping ..." paragraph of its module or class docstrings, else a
+    paragraph mentioning ``tol``, else the module docstring's first line."""
+    import sys
+
+    own = getattr(solver_cls, "stopping", None)
+    if isinstance(own, str) and own.strip():
+        return " ".join(own.split())
+    module = sys.modules.get(solver_cls.__module__)
+    docs = [getattr(module, "__doc__", None) or ""]
+    docs += [k.__doc__ or "" for k in solver_cls.__mro__ if k.__module__.startswith("gfobench")]
+    paragraphs = [" ".join(p.split()) for d in docs for p in d.split("\n\n") if p.strip()]
+    for trigger in ("Stopping", "Tolerance mapping"):
+        for i, p in enumerate(paragraphs):
+            if trigger in p:
+                text = p[p.index(trigger):]
+                if text.endswith(":") and i + 1 < len(paragraphs):
+                    text += " " + paragraphs[i + 1]
+                return text
+    return paragraphs[0] if paragraphs else ""

@@ -23,10 +23,11 @@ from importlib import metadata as importlib_metadata
 from pathlib import Path
 
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 
 from gfobench.errors import GfobenchError
-from gfobench.schema import Schema
+from gfobench.schema import Schema, SchemaError
 
 METADATA = "metadata.json"
 
@@ -37,9 +38,11 @@ def _fsync_replace(tmp: Path, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def write_parquet(df: pd.DataFrame, schema: Schema, path: Path) -> None:
+def write_parquet(df: pd.DataFrame | pa.Table, schema: Schema, path: Path) -> None:
     """Check ``df`` against ``schema`` and write it atomically (temp file + os.replace)."""
-    table = schema.to_arrow(df)
+    table = df if isinstance(df, pa.Table) else schema.to_arrow(df)
+    if table.schema != schema.arrow:
+        raise SchemaError(f"{schema.name} table: schema {table.schema} is not {schema.arrow}")
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         pq.write_table(table, tmp)
@@ -88,9 +91,15 @@ class Table:
                 table = pq.read_table(self.path)
             except Exception as exc:  # pyarrow raises several types on a bad file
                 raise GfobenchError(f"{self.path}: not a readable parquet file ({exc})") from None
-            df = table.to_pandas()
-            for row in self.schema.check_frame(df).to_dict("records"):
-                self._put(self.schema.check_row(row))
+            try:
+                if table.schema.names != self.schema.names:
+                    raise ValueError("other columns")
+                table = table.cast(self.schema.arrow)
+            except (ValueError, TypeError, NotImplementedError) as exc:
+                raise GfobenchError(f"{self.path}: does not match the {self.schema.name} "
+                                    f"schema ({exc}); use another --out") from None
+            for row in table.to_pylist():
+                self._put(row)
         if self.journal.exists():
             for line in self.journal.read_text().splitlines():
                 try:
@@ -111,7 +120,7 @@ class Table:
         return list(self._rows.values())
 
     def frame(self) -> pd.DataFrame:
-        return self.schema.frame(self._rows.values())
+        return self.schema.frame(self._rows.values(), checked=True)
 
     def __len__(self) -> int:
         return len(self._rows)
@@ -143,7 +152,8 @@ class Table:
         self._last_flush = time.monotonic()
         if not self._dirty:
             return
-        write_parquet(self.frame(), self.schema, self.path)
+        write_parquet(self.schema.arrow_rows(self._rows.values(), checked=True), self.schema,
+                      self.path)
         if self._jf is not None:
             self._jf.close()
             self._jf = None

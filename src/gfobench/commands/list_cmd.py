@@ -1,0 +1,39 @@
+"""``gfobench list``: algorithms, problem sets and tolerance settings."""
+
+from __future__ import annotations
+
+SET_DOC = {
+    "paper": "the paper's grasps: Example 1 (singular) and the Section V experiment",
+    "random": "force-closure grasps of 2-6 fingers on random objects, mixed contact models",
+    "singular": "force-closure grasps of 3-6 fingers where HTL phase I is singular",
+    "infeasible": "grasps that cannot hold their wrench",
+    "trajectory": "the rolling experiment: 8 s at 1 kHz, 3 fingers (per-step latency)",
+}
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser("list", help="list algorithms, problem sets and settings",
+                              description="List algorithms, problem sets and settings.")
+    p.set_defaults(func=handle)
+
+
+def handle(args) -> int:
+    from gfobench import algorithms
+    from gfobench.runner import importable
+    from gfobench.settings import SETTINGS
+
+    print("algorithms:")
+    for a in algorithms.available():
+        if importable(a):
+            print(f"  {a:<16} {algorithms.solver_class(a).description}")
+        else:
+            print(f"  {a:<16} (not available yet)")
+    print("problem sets:")
+    for s, doc in SET_DOC.items():
+        print(f"  {s:<16} {doc}")
+    print("settings:")
+    for s in SETTINGS.values():
+        limit = "own max_iter" if s.max_iter is None else f"max_iter {s.max_iter}"
+        print(f"  {s.name:<16} tol {s.tol:g}, {limit}, time limit {s.time_limit:g} s: "
+              f"{s.description}")
+    return 0

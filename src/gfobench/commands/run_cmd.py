@@ -1,0 +1,155 @@
+"""``gfobench run``: the benchmark grid, the trajectory experiment, the report."""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import replace
+
+from gfobench.cli import CliError
+
+QUICK = {"count": 1, "repeat": 3, "settings": ("mid",), "trajectory_budget_s": 0.5,
+         "time_limit_cap": 0.25}
+
+
+def add_parser(subparsers) -> None:
+    p = subparsers.add_parser(
+        "run", help="run the benchmark and write results, report and plots",
+        description="Run problem sets x algorithms x settings x repetitions, the trajectory "
+                    "experiment and the convergence data; write OUT/results.parquet, "
+                    "OUT/trajectory.parquet, OUT/report.md and PNG figures.  Resumes: rows "
+                    "already in OUT are skipped unless --rerun.")
+    p.add_argument("--sets", nargs="+", metavar="SET",
+                   help="problem sets (default: paper random singular infeasible trajectory)")
+    p.add_argument("--algorithms", nargs="+", metavar="NAME",
+                   help="algorithms (default: every available one; see gfobench list)")
+    p.add_argument("--fingers", default="2-6", help="numbers of fingers: 2-6 or 3,4 (default 2-6)")
+    p.add_argument("--count", type=int, help="problems per set and number of fingers (default 4)")
+    p.add_argument("--repeat", type=int, help="timed repetitions per solve (default 5)")
+    p.add_argument("--settings", nargs="+", metavar="NAME",
+                   help="tolerance settings: low mid high (default: all three)")
+    p.add_argument("--seed", type=int, default=0, help="base seed of the generators (default 0)")
+    p.add_argument("--out", default="results", help="output directory (default results/)")
+    p.add_argument("--quick", action="store_true",
+                   help="a small grid (1 problem per set and size, 3 repetitions, setting mid, "
+                        "short trajectory passes): under a minute")
+    p.add_argument("--rerun", action="store_true", help="measure again rows already stored")
+    p.add_argument("--trajectory-budget", type=float, metavar="SECONDS",
+                   help="wall time per algorithm along the trajectory (default 15, quick 1)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=handle)
+
+
+def _names(values: list[str] | None) -> tuple[str, ...] | None:
+    if values is None:
+        return None
+    out = tuple(v.strip() for raw in values for v in raw.split(",") if v.strip())
+    if not out:
+        raise CliError("an empty list of names")
+    return out
+
+
+def parse_fingers(text: str) -> tuple[int, ...]:
+    """'2-6' -> (2, 3, 4, 5, 6); '3,5' -> (3, 5)."""
+    from gfobench.problems.generators import MAX_CONTACTS
+
+    out: list[int] = []
+    try:
+        for part in text.split(","):
+            part = part.strip()
+            if "-" in part:
+                lo, hi = (int(v) for v in part.split("-", 1))
+                out += list(range(lo, hi + 1))
+            else:
+                out.append(int(part))
+    except ValueError:
+        raise CliError(f"--fingers: expected a range like 2-6 or a list like 3,4, got {text!r}"
+                       ) from None
+    if not out or any(not 2 <= k <= MAX_CONTACTS for k in out):
+        raise CliError(f"--fingers: numbers of fingers must be in 2..{MAX_CONTACTS}, got {text!r}")
+    return tuple(sorted(set(out)))
+
+
+def config_from_args(args):
+    from gfobench import algorithms
+    from gfobench.runner import ALL_SETS, RunConfig
+    from gfobench.settings import SETTINGS
+
+    cfg = RunConfig(out=args.out, seed=args.seed, rerun=args.rerun,
+                    quick=args.quick, fingers=parse_fingers(args.fingers))
+    if args.quick:
+        cfg = replace(cfg, **QUICK)
+    sets = _names(args.sets)
+    if sets is not None:
+        bad = [s for s in sets if s not in ALL_SETS]
+        if bad:
+            raise CliError(f"--sets: unknown set {bad[0]!r}; choose from {', '.join(ALL_SETS)}")
+        cfg = replace(cfg, sets=tuple(dict.fromkeys(sets)))
+    algs = _names(args.algorithms)
+    if algs is not None:
+        bad = [a for a in algs if a not in algorithms.available()]
+        if bad:
+            raise CliError(f"--algorithms: unknown algorithm {bad[0]!r}; available: "
+                           f"{', '.join(algorithms.available())}")
+        cfg = replace(cfg, algorithms=tuple(dict.fromkeys(algs)))
+    settings = _names(args.settings)
+    if settings is not None:
+        bad = [s for s in settings if s not in SETTINGS]
+        if bad:
+            raise CliError(f"--settings: unknown setting {bad[0]!r}; choose from "
+                           f"{', '.join(SETTINGS)}")
+        cfg = replace(cfg, settings=tuple(dict.fromkeys(settings)))
+    for opt, value in (("count", args.count), ("repeat", args.repeat)):
+        if value is not None:
+            if value < 1:
+                raise CliError(f"--{opt} must be >= 1, got {value}")
+            cfg = replace(cfg, **{opt: value})
+    if args.trajectory_budget is not None:
+        if not args.trajectory_budget > 0:
+            raise CliError(f"--trajectory-budget must be > 0, got {args.trajectory_budget}")
+        cfg = replace(cfg, trajectory_budget_s=args.trajectory_budget)
+    return cfg
+
+
+def handle(args) -> int:
+    from rich.console import Console
+
+    from gfobench import report, runner
+
+    cfg = config_from_args(args)
+    console = Console(stderr=True)
+    argv = sys.argv[1:] if getattr(args, "argv", None) is None else args.argv
+    summary = runner.run(cfg, argv=argv, console=console, show_progress=not args.no_progress)
+    path = report.build(cfg.out)
+    print_summary(cfg.out, summary, Console())
+    Console().print(f"report: {path}")
+    return 0
+
+
+_SHORT = {"optimal": "opt", "infeasible": "inf", "singular": "sing", "max_iter": "max",
+          "time_limit": "time", "failed": "fail", "wrong": "WRONG"}
+
+
+def print_summary(out, summary, console) -> None:
+    """One line per algorithm over every stored row of OUT."""
+    import numpy as np
+    from rich.table import Table
+
+    from gfobench import report
+
+    data = report.load(out)
+    t = Table(title=f"gfobench run: {summary.rows} solves measured, {summary.skipped} kept, "
+                    f"{summary.trajectory_rows} trajectory steps, {summary.elapsed_s:.0f} s")
+    for col in ("algorithm", "solves", "verified", "median ms", "statuses",
+                "trajectory median ms", "p99 ms"):
+        t.add_column(col, justify="left" if col in ("algorithm", "statuses") else "right")
+    res, traj = data.results, data.trajectory
+    for a in data.algorithms():
+        d = res[res["algorithm"] == a]
+        tr = traj[traj["algorithm"] == a]["latency_s"].to_numpy()
+        counts = d["status"].value_counts()
+        t.add_row(a, str(len(d)), f"{100 * d['verified'].mean():.0f}%" if len(d) else "-",
+                  f"{1e3 * d['time_s'].median():.3g}" if len(d) else "-",
+                  " ".join(f"{_SHORT.get(k, k)} {v}" for k, v in counts.items()),
+                  f"{1e3 * np.median(tr):.3g}" if tr.size else "-",
+                  f"{1e3 * np.percentile(tr, 99):.3g}" if tr.size else "-")
+    console.print(t)

@@ -1,0 +1,208 @@
+"""The report's figures (matplotlib, Agg backend, PNG), drawn from stored tables only.
+
+Each function takes the stored data frames and a path, draws one figure and returns True,
+or returns False (drawing nothing) when the data it needs is not in the run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from gfobench.metrics import performance_profile  # noqa: E402
+
+plt.rcParams.update({"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9,
+                     "axes.grid": True, "grid.alpha": 0.3})
+_METADATA = {"Software": None}  # no matplotlib version in the file: stable bytes across runs
+
+
+def _save(fig, path: Path) -> bool:
+    fig.tight_layout()
+    fig.savefig(path, metadata=_METADATA)
+    plt.close(fig)
+    return True
+
+
+def _style(i: int, dashed: bool = False) -> dict:
+    return {"color": f"C{i % 10}", "linestyle": "--" if dashed else "-"}
+
+
+def convergence_forces(conv: pd.DataFrame, path: Path) -> bool:
+    """Paper Figs. 7-8(a): every finger's force components per Newton iteration."""
+    if conv.empty:
+        return False
+    algs = list(dict.fromkeys(conv["algorithm"]))
+    k = len(conv["x"].iloc[0]) // 3
+    fig, axes = plt.subplots(1, k, figsize=(3.4 * k, 3.0), sharex=True)
+    axes = np.atleast_1d(axes)
+    names = ("$x_{t1}$", "$x_{t2}$", "$x_n$")
+    for ai, a in enumerate(algs):
+        d = conv[conv["algorithm"] == a].sort_values("iteration")
+        X = np.vstack(d["x"].to_numpy())
+        for f in range(k):
+            for c in range(3):
+                axes[f].plot(d["iteration"], X[:, 3 * f + c], marker="o" if ai == 0 else "x",
+                             ms=3, label=f"{names[c]} ({a})", **_style(c, dashed=ai > 0))
+    for f, ax in enumerate(axes):
+        ax.set_title(f"finger {f + 1}")
+        ax.set_xlabel("iteration")
+    axes[0].set_ylabel("force component [N]")
+    axes[-1].legend(fontsize=7)
+    fig.suptitle("Convergence of the contact forces on the experiment grasp")
+    return _save(fig, path)
+
+
+def convergence_cost(conv: pd.DataFrame, path: Path) -> bool:
+    """Paper Fig. 8(b): phi per iteration, and phi - phi_final on a log scale."""
+    if conv.empty:
+        return False
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 3.0))
+    final = conv.groupby("algorithm")["objective"].min().min()
+    for i, a in enumerate(dict.fromkeys(conv["algorithm"])):
+        d = conv[conv["algorithm"] == a].sort_values("iteration")
+        a1.plot(d["iteration"], d["objective"], marker="o", ms=3, label=a, **_style(i))
+        gap = np.maximum(d["objective"].to_numpy() - final, 1e-16)
+        a2.semilogy(d["iteration"], gap, marker="o", ms=3, label=a, **_style(i))
+    a1.set_xlabel("iteration")
+    a1.set_ylabel(r"$\phi(x_k)$")
+    a2.set_xlabel("iteration")
+    a2.set_ylabel(r"$\phi(x_k) - \phi^*$ (floor 1e-16)")
+    a1.legend()
+    fig.suptitle(r"Convergence of the cost $\phi$ on the experiment grasp")
+    return _save(fig, path)
+
+
+def gradient_y(path_df: pd.DataFrame, path: Path) -> bool:
+    """Paper Figs. 3 and 4(a): y along Algorithm 1 on Example 1 with the paper's V."""
+    if path_df.empty:
+        return False
+    d = path_df.sort_values("step")
+    Y = np.vstack(d["y"].to_numpy())
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    for j in range(Y.shape[1]):
+        ax.plot(d["step"], Y[:, j], label=f"$y_{j + 1}$", **_style(j))
+    ax.set_xlabel("step k")
+    ax.set_ylabel("y")
+    ax.legend()
+    ax.set_title("Algorithm 1 on Example 1: trajectory of y")
+    return _save(fig, path)
+
+
+def gradient_lambda(path_df: pd.DataFrame, path: Path) -> bool:
+    """Paper Fig. 4(b): lambda_min of Q~(y) along Algorithm 1."""
+    if path_df.empty:
+        return False
+    d = path_df.sort_values("step")
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    ax.plot(d["step"], d["lambda_min"], color="C3")
+    ax.axhline(0.0, color="k", lw=0.8)
+    ax.set_xlabel("step k")
+    ax.set_ylabel(r"$\lambda_{\min}(\tilde Q(y))$")
+    ax.set_title(r"Algorithm 1 on Example 1: minimal eigenvalue")
+    return _save(fig, path)
+
+
+def time_vs_fingers(res: pd.DataFrame, path: Path, algorithms: Sequence[str]) -> bool:
+    """Median solve time per number of fingers, p5-p95 band, log scale."""
+    if res.empty:
+        return False
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for i, a in enumerate(algorithms):
+        d = res[res["algorithm"] == a]
+        if d.empty:
+            continue
+        g = d.groupby("fingers")["time_s"]
+        ks = np.array(sorted(g.groups))
+        med = g.median().reindex(ks).to_numpy() * 1e3
+        lo = g.quantile(0.05).reindex(ks).to_numpy() * 1e3
+        hi = g.quantile(0.95).reindex(ks).to_numpy() * 1e3
+        st = _style(i, dashed=i >= 10)
+        ax.plot(ks, med, marker="o", ms=3, label=a, **st)
+        ax.fill_between(ks, lo, hi, color=st["color"], alpha=0.12, lw=0)
+    ax.set_yscale("log")
+    ax.set_xlabel("number of fingers")
+    ax.set_ylabel("time per solve [ms]")
+    ax.set_xticks(sorted(res["fingers"].unique()))
+    ax.legend(fontsize=7, ncol=2)
+    ax.set_title("Solve time against the number of fingers (median, p5-p95)")
+    return _save(fig, path)
+
+
+def profile(costs: np.ndarray, algorithms: Sequence[str], path: Path,
+            dashed: Sequence[str] = ()) -> bool:
+    """Dolan-More performance profile of solve time."""
+    if costs.size == 0:
+        return False
+    prof = performance_profile(costs, algorithms)
+    if prof.ratios.shape[0] == 0:
+        return False
+    finite = prof.ratios[np.isfinite(prof.ratios)]
+    tau_max = max(2.0, float(finite.max()) * 1.5) if finite.size else 10.0
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for i, a in enumerate(algorithms):
+        taus, rhos = prof.steps(a)
+        taus = np.append(taus, tau_max)
+        rhos = np.append(rhos, rhos[-1])
+        ax.step(taus, rhos, where="post", label=a, **_style(i, dashed=a in dashed))
+    ax.set_xscale("log")
+    ax.set_xlim(1.0, tau_max)
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel(r"$\tau$ (time relative to the fastest verified solver)")
+    ax.set_ylabel(r"$\rho_s(\tau)$: share of problems")
+    ax.legend(fontsize=7, ncol=2, loc="lower right")
+    ax.set_title(f"Performance profile over {prof.ratios.shape[0]} problems")
+    return _save(fig, path)
+
+
+def trajectory_latency(traj: pd.DataFrame, path: Path, algorithms: Sequence[str],
+                       deadline_s: float) -> bool:
+    """Empirical distribution of the per-step latency (incl. kinematics), log scale."""
+    if traj.empty:
+        return False
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for i, a in enumerate(algorithms):
+        d = np.sort(traj.loc[traj["algorithm"] == a, "latency_s"].to_numpy()) * 1e3
+        if d.size == 0:
+            continue
+        rate = traj.loc[traj["algorithm"] == a, "rate_hz"].iloc[0]
+        ax.step(d, np.arange(1, d.size + 1) / d.size, where="post",
+                label=f"{a} ({rate:g} Hz)", **_style(i, dashed=i >= 10))
+    ax.axvline(deadline_s * 1e3, color="k", lw=0.8, ls=":")
+    ax.text(deadline_s * 1e3, 0.02, f" {deadline_s * 1e3:g} ms deadline", fontsize=7)
+    ax.set_xscale("log")
+    ax.set_xlabel("latency per control step incl. kinematics [ms]")
+    ax.set_ylabel("share of steps")
+    ax.legend(fontsize=7, ncol=2, loc="lower right")
+    ax.set_title("Per-step latency along the trajectory (empirical CDF)")
+    return _save(fig, path)
+
+
+def trajectory_forces(traj: pd.DataFrame, path: Path, algorithms: Sequence[str]) -> bool:
+    """Paper Figs. 9-11(a): every finger's optimal normal force along the trajectory."""
+    if traj.empty:
+        return False
+    k = len(traj["normal_forces"].iloc[0])
+    fig, axes = plt.subplots(1, k, figsize=(3.4 * k, 3.2), sharey=True)
+    axes = np.atleast_1d(axes)
+    for i, a in enumerate(algorithms):
+        d = traj[traj["algorithm"] == a].sort_values("step")
+        if d.empty:
+            continue
+        F = np.vstack(d["normal_forces"].to_numpy())
+        for f in range(k):
+            axes[f].plot(d["t"], F[:, f], lw=1.0, label=a, **_style(i, dashed=i >= 10))
+    for f, ax in enumerate(axes):
+        ax.set_title(f"finger {f + 1}")
+        ax.set_xlabel("t [s]")
+    axes[0].set_ylabel("normal force $x_n$ [N]")
+    axes[-1].legend(fontsize=6)
+    fig.suptitle("Optimal normal forces along the trajectory")
+    return _save(fig, path)
