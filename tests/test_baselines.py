@@ -121,8 +121,22 @@ def test_tr_inv_reference_matches_closed_form_on_example1():
                                method="bounded", options={"xatol": 1e-12})
         x, value = tr_inv_reference(p, None if c == 1.0 else c * np.eye(p.n))
         assert value == pytest.approx(best.fun, abs=1e-8)
-        np.testing.assert_allclose(x.reshape(3, 3)[:, 2], best.x, rtol=1e-5)
+        np.testing.assert_allclose(x.reshape(3, 3)[:, 2], best.x, rtol=1e-8)
         assert _balance(p, x) < 1e-8
+
+
+def test_tr_inv_reference_satisfies_kkt_on_random_grasps(grasps):
+    """At the optimum the gradient e0 - tr(Wi Q^-1 G_q Q^-1) is orthogonal to null(G)."""
+    rng = np.random.default_rng(7)
+    for p in grasps[:6]:
+        A = rng.normal(size=(p.n, p.n))
+        Wi = A @ A.T / p.n + 0.1 * np.eye(p.n)
+        x, value = tr_inv_reference(p, Wi)
+        Qi = np.linalg.inv(p.Q(x))
+        grad = p.weights - np.einsum("ij,jk,qkl,li->q", Wi, Qi, p.lmi.basis_full(), Qi)
+        assert np.linalg.norm(p.V.T @ grad) <= 1e-8 * np.linalg.norm(grad), p.name
+        assert _balance(p, x) < 1e-10 and p.min_eig(x) > 0
+        assert value == pytest.approx(p.weights @ x + np.trace(Wi @ Qi), rel=1e-12)
 
 
 def test_tr_inv_reference_reports_infeasible_grasp():
@@ -248,6 +262,12 @@ def test_cached_setup_gives_the_same_answer_as_a_fresh_solver(name):
     assert first.status == second.status == fresh.status == "optimal"
     assert second.setup_s < fresh.setup_s
     np.testing.assert_allclose(second.x, fresh.x, atol=1e-6 * np.abs(fresh.x).max())
+
+
+@pytest.mark.parametrize("name", BASELINES)
+def test_iteration_limit_is_a_status_not_an_exception(name):
+    r = get(name).solve(experiment(), max_iter=2)
+    assert r.status == "max_iter", r.message
 
 
 def test_invalid_options_are_rejected():

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -144,7 +145,9 @@ class _CvxpyMaxdet(Solver):
         model.assign(problem)
         opts = self.solver_options(tol, max_iter, _remaining(deadline))
         try:
-            model.problem.solve(solver=self.solver, warm_start=False, **opts)
+            with warnings.catch_warnings():  # "may be inaccurate": the status says so
+                warnings.simplefilter("ignore", UserWarning)
+                model.problem.solve(solver=self.solver, warm_start=False, **opts)
         except cp.error.SolverError as exc:
             return RunOutput("failed", message=f"{self.solver}: {exc}")
         stats = model.problem.solver_stats
@@ -244,11 +247,57 @@ def tr_inv_reference(
     prob = cp.Problem(cp.Minimize(problem.weights @ x + cp.sum(cp.hstack(terms))),
                       [problem.G @ x == problem.wrench])
     try:
-        prob.solve(solver=cp.CLARABEL, tol_gap_abs=tol, tol_gap_rel=tol,
-                   tol_feas=min(max(tol, 1e-12), 1e-8), max_iter=500)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", UserWarning)
+            prob.solve(solver=cp.CLARABEL, tol_gap_abs=tol, tol_gap_rel=tol,
+                       tol_feas=min(max(tol, 1e-12), 1e-8), max_iter=500)
     except cp.error.SolverError:
         return None, math.inf
     if prob.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or x.value is None:
         return None, math.inf
     xv = np.array(x.value, float)
-    return xv, tr_inv_value(problem, xv, Wi)
+    return _newton_polish(problem, xv, Wi)
+
+
+def _newton_polish(
+    problem: GraspProblem, x: np.ndarray, Wi: np.ndarray | None, max_iter: int = 20
+) -> tuple[np.ndarray, float]:
+    """Damped Newton steps on f(x0 + V y) = e0^T x + tr(Wi Q^-1) from the conic solution:
+    the conic solver leaves ~1e-6 relative in the forces, Newton takes them to round-off.
+
+    Blockwise: df/dx_a = e0_a - tr(M E_a), d2f/dx_a dx_b = 2 tr(M E_a Q^-1 E_b) with
+    M = Q^-1 Wi Q^-1 on each block.
+    """
+    lmi, V = problem.lmi, problem.V
+    Wb = _block_weights(Wi, lmi)
+    f = tr_inv_value(problem, x, Wi)
+    for _ in range(max_iter):
+        if V.shape[1] == 0 or not math.isfinite(f):
+            break
+        g = problem.weights.copy()
+        H = np.zeros((problem.n, problem.n))
+        for grp, Qg in zip(lmi.groups, lmi.blocks(x), strict=True):
+            Qi = np.linalg.inv(Qg)
+            W = np.stack([Wb[c] for c in grp.contacts])
+            M = Qi @ W @ Qi
+            ME = np.einsum("ckl,calm->cakm", M, grp.E)  # M E_a
+            QE = np.einsum("ckl,calm->cakm", Qi, grp.E)  # Q^-1 E_b
+            g_blk = np.einsum("cakk->ca", ME)
+            H_blk = 2 * np.einsum("cakl,cblk->cab", ME, QE)
+            np.subtract.at(g, grp.idx, g_blk)
+            H[grp.idx[:, :, None], grp.idx[:, None, :]] += H_blk
+        gy, Hy = V.T @ g, V.T @ H @ V
+        dy = -np.linalg.solve(Hy, gy)
+        dec = -float(gy @ dy)  # Newton decrement squared
+        if dec <= 1e-22 * max(1.0, abs(f)):
+            break
+        t, dx = 1.0, V @ dy
+        while t > 1e-8:
+            f_new = tr_inv_value(problem, x + t * dx, Wi)
+            if f_new <= f - 0.25 * t * dec:
+                break
+            t *= 0.5
+        else:
+            break
+        x, f = x + t * dx, f_new
+    return x, f

@@ -26,8 +26,9 @@ cone (1e-7) checks hold at every setting: ``eps = min(tol, 1e-7)``.  OSQP: ``eps
 it succeeds), ``max_iter`` (default 50000: ADMM needs ~1000 iterations on typical grasps)
 and ``time_limit`` from the harness; every solve is cold (x, y = 0 unless ``start`` is given;
 rho reset) so results do not depend on the order of the problems.  proxsuite (dense
-ProxQP): ``eps_abs = eps``, ``eps_rel = 0``, ``max_iter``, no initial guess unless ``start``
-is given; both infeasibility thresholds 1e-8 (the default 1e-4 declares badly scaled but
+ProxQP): ``eps_abs = eps``, ``eps_rel = 0``, ``max_iter`` (it has no time limit: the
+deadline is not enforced), no initial guess unless ``start`` is given; both infeasibility
+thresholds 1e-8 (the default 1e-4 declares badly scaled but
 feasible grasps infeasible).
 Status: solved -> optimal, (primal) infeasible -> infeasible, iteration limit -> max_iter,
 time limit -> time_limit, anything else -> failed; an "inaccurate" OSQP status returned at
