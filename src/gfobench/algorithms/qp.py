@@ -99,9 +99,13 @@ def _options(name: str, options: dict) -> tuple[int, float]:
     facets = options.get("facets", 8)
     if isinstance(facets, bool) or not isinstance(facets, (int, np.integer)) or facets < 3:
         raise GfobenchError(f"{name}: facets must be an integer >= 3, got {facets!r}")
-    w = float(options.get("normal_weight", 0.0))
-    if not math.isfinite(w):
-        raise GfobenchError(f"{name}: normal_weight must be finite, got {w!r}")
+    raw = options.get("normal_weight", 0.0)
+    try:
+        w = float(raw)
+    except (TypeError, ValueError):
+        w = math.nan
+    if isinstance(raw, bool) or not math.isfinite(w):
+        raise GfobenchError(f"{name}: normal_weight must be a finite number, got {raw!r}")
     return int(facets), w
 
 
