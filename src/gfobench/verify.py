@@ -78,12 +78,14 @@ def verify(
     strict: bool | None = None,
 ) -> Verification:
     """Check ``result`` against the problem and the reference optimum."""
+    exact = True
     if maxdet is None or strict is None:
         from gfobench.algorithms import solver_class
 
         cls = solver_class(result.algorithm)
         maxdet = cls.maxdet if maxdet is None else maxdet
         strict = cls.strict if strict is None else strict
+        exact = cls.exact_cones
     x = result.x
     if x is None:
         balance, cone, soc, gap = math.inf, -math.inf, -math.inf, math.inf
@@ -108,5 +110,5 @@ def verify(
     else:
         verified = False
     wrong = (result.status == "optimal" and not checks) or (
-        result.status == "infeasible" and reference is not None)
+        result.status == "infeasible" and reference is not None and exact)
     return Verification(balance, cone, soc, gap, verified, "wrong" if wrong else result.status)

@@ -92,6 +92,9 @@ class Solver(ABC):
     maxdet: ClassVar[bool] = True
     #: True when the result must lie strictly inside the cones (phi finite).
     strict: ClassVar[bool] = True
+    #: False when the algorithm replaces the friction cones by inner approximations, so its
+    #: ``infeasible`` is about its own, smaller problem and is not counted as wrong.
+    exact_cones: ClassVar[bool] = True
     default_tol: ClassVar[float] = 1e-9
     default_max_iter: ClassVar[int] = 100
 

@@ -123,6 +123,7 @@ def _remaining(deadline: Deadline) -> float | None:
 class _PyramidQP(Solver):
     maxdet = False
     strict = False
+    exact_cones = False  # inscribed pyramids: may call a feasible grasp infeasible
     default_max_iter = 10_000
 
     def __init__(self, **options: Any) -> None:
