@@ -12,7 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from gfobench.algorithms.base import SolveResult
+from gfobench.errors import GfobenchError
 from gfobench.problems.problem import GraspProblem
+
+
+class ReferenceFailed(GfobenchError):
+    """No conic solver could compute the reference optimum of a problem."""
+
 
 BALANCE_TOL = 1e-6  # ||G x - f_o|| / max(1, ||f_o||)
 CONE_TOL = 1e-7  # non-strict solvers: lambda_min(Q(x)) >= -CONE_TOL * max(1, max x_n)
@@ -38,12 +44,17 @@ def reference_optimum(problem: GraspProblem) -> Reference | None:
     from gfobench.algorithms.base import Deadline
     from gfobench.algorithms.newton import maxdet_newton
 
-    res = algorithms.get("cvxpy-clarabel").solve(problem, tol=1e-10)
-    if res.status == "infeasible":
+    if not problem.balance_feasible:  # G x = f_o has no solution: closed form (lstsq)
         return None
-    if res.x is None or not math.isfinite(res.objective):
-        raise RuntimeError(f"reference solve failed on {problem.name}: {res.status} "
-                           f"{res.message}")
+    for name, tol in (("cvxpy-clarabel", 1e-10), ("cvxpy-clarabel", 1e-8), ("cvxpy-scs", 1e-7)):
+        res = algorithms.get(name).solve(problem, tol=tol)
+        if res.status == "infeasible":
+            return None
+        if res.x is not None and math.isfinite(res.objective):
+            break
+    else:
+        raise ReferenceFailed(f"reference solve failed on {problem.name}: {res.status} "
+                              f"{res.message}")
     y = problem.V.T @ (res.x - problem.x0)
     out = maxdet_newton(problem.lmi, problem.x0, problem.V, problem.weights, y, tol=1e-15,
                         max_iter=50, deadline=Deadline(None), record=False)

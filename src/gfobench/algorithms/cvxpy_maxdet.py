@@ -149,6 +149,9 @@ class _CvxpyMaxdet(Solver):
                 warnings.simplefilter("ignore", UserWarning)
                 model.problem.solve(solver=self.solver, warm_start=False, **opts)
         except cp.error.SolverError as exc:
+            if not problem.balance_feasible:  # Clarabel gives up on inconsistent G x = f_o
+                return RunOutput("infeasible", message=f"{self.solver} failed; G x = f_o has "
+                                 "no solution (least-squares residual > 0)")
             return RunOutput("failed", message=f"{self.solver}: {exc}")
         stats = model.problem.solver_stats
         iterations = int(stats.num_iters or 0) if stats is not None else 0
