@@ -76,18 +76,21 @@ class PerformanceProfile:
         """rho_s(tau) for every solver: shape (solvers,) or (len(tau), solvers)."""
         t = np.asarray(tau, dtype=float)
         r = self.ratios
+        if r.shape[0] == 0:
+            out = np.zeros((t.size, r.shape[1]))
+            return out[0] if t.ndim == 0 else out
         out = (r[None, :, :] <= t.reshape(-1, 1, 1)).mean(axis=1)
         return out[0] if t.ndim == 0 else out
 
     def steps(self, solver: str) -> tuple[np.ndarray, np.ndarray]:
-        """Breakpoints (tau, rho) of one solver's profile, tau ascending from 1."""
+        """Breakpoints (tau, rho_s(tau)) of one solver's step function, tau ascending from 1."""
         j = self.solvers.index(solver)
         r = np.sort(self.ratios[:, j])
-        r = r[np.isfinite(r)]
-        n = self.ratios.shape[0]
-        taus = np.concatenate(([1.0], r))
-        rhos = np.concatenate(([np.mean(self.ratios[:, j] <= 1.0)], np.arange(1, r.size + 1) / n))
-        return taus, rhos
+        n = r.size
+        taus = np.unique(np.concatenate(([1.0], r[np.isfinite(r)])))
+        if n == 0:
+            return taus, np.zeros_like(taus)
+        return taus, np.searchsorted(r, taus, side="right") / n
 
 
 def performance_profile(costs: np.ndarray, solvers: Sequence[str]) -> PerformanceProfile:

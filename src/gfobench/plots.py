@@ -31,8 +31,11 @@ def _save(fig, path: Path) -> bool:
     return True
 
 
+_PALETTE = [f"C{i}" for i in range(10)] + ["#000000", "#9edae5", "#c49c94", "#dbdb8d"]
+
+
 def _style(i: int, dashed: bool = False) -> dict:
-    return {"color": f"C{i % 10}", "linestyle": "--" if dashed else "-"}
+    return {"color": _PALETTE[i % len(_PALETTE)], "linestyle": "--" if dashed else "-"}
 
 
 def convergence_forces(conv: pd.DataFrame, path: Path) -> bool:
@@ -124,7 +127,7 @@ def time_vs_fingers(res: pd.DataFrame, path: Path, algorithms: Sequence[str]) ->
         med = g.median().reindex(ks).to_numpy() * 1e3
         lo = g.quantile(0.05).reindex(ks).to_numpy() * 1e3
         hi = g.quantile(0.95).reindex(ks).to_numpy() * 1e3
-        st = _style(i, dashed=i >= 10)
+        st = _style(i)
         ax.plot(ks, med, marker="o", ms=3, label=a, **st)
         ax.fill_between(ks, lo, hi, color=st["color"], alpha=0.12, lw=0)
     ax.set_yscale("log")
@@ -174,7 +177,7 @@ def trajectory_latency(traj: pd.DataFrame, path: Path, algorithms: Sequence[str]
             continue
         rate = traj.loc[traj["algorithm"] == a, "rate_hz"].iloc[0]
         ax.step(d, np.arange(1, d.size + 1) / d.size, where="post",
-                label=f"{a} ({rate:g} Hz)", **_style(i, dashed=i >= 10))
+                label=f"{a} ({rate:g} Hz)", **_style(i))
     ax.axvline(deadline_s * 1e3, color="k", lw=0.8, ls=":")
     ax.text(deadline_s * 1e3, 0.02, f" {deadline_s * 1e3:g} ms deadline", fontsize=7)
     ax.set_xscale("log")
@@ -185,20 +188,30 @@ def trajectory_latency(traj: pd.DataFrame, path: Path, algorithms: Sequence[str]
     return _save(fig, path)
 
 
-def trajectory_forces(traj: pd.DataFrame, path: Path, algorithms: Sequence[str]) -> bool:
-    """Paper Figs. 9-11(a): every finger's optimal normal force along the trajectory."""
+def trajectory_forces(traj: pd.DataFrame, path: Path, algorithms: Sequence[str],
+                      baselines: Sequence[str] = ()) -> bool:
+    """Paper Figs. 9-11(a): every finger's optimal normal force along the trajectory, for
+    the max-det ``algorithms`` (solid) and the ``baselines`` (dashed; the y range follows
+    the max-det forces)."""
     if traj.empty:
         return False
     k = len(traj["normal_forces"].iloc[0])
     fig, axes = plt.subplots(1, k, figsize=(3.4 * k, 3.2), sharey=True)
     axes = np.atleast_1d(axes)
-    for i, a in enumerate(algorithms):
+    lo, hi = np.inf, -np.inf
+    for i, a in enumerate(list(algorithms) + list(baselines)):
         d = traj[traj["algorithm"] == a].sort_values("step")
         if d.empty:
             continue
         F = np.vstack(d["normal_forces"].to_numpy())
+        if a in algorithms and np.isfinite(F).any():
+            lo, hi = min(lo, np.nanmin(F)), max(hi, np.nanmax(F))
         for f in range(k):
-            axes[f].plot(d["t"], F[:, f], lw=1.0, label=a, **_style(i, dashed=i >= 10))
+            axes[f].plot(d["t"], F[:, f], lw=1.0, label=a,
+                         **_style(i, dashed=a not in algorithms))
+    if np.isfinite(lo) and hi > lo:
+        pad = 0.25 * (hi - lo)
+        axes[0].set_ylim(lo - pad, hi + pad)
     for f, ax in enumerate(axes):
         ax.set_title(f"finger {f + 1}")
         ax.set_xlabel("t [s]")

@@ -31,6 +31,7 @@ TABLE_I_PAPER = (
     ("htl", "LMI (HTL max-det)", 70.0, "<="),
 )
 LMI = "htl"
+BASELINES = ("socp-clarabel", "qp-osqp", "qp-proxsuite")  # other cost functions
 
 COLUMN_DOC = {
     "problem": "problem name (unique within its set)",
@@ -472,10 +473,14 @@ def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
         plots.trajectory_latency(traj, out / "trajectory_latency.png", algs, DEADLINE_S),
         "Distribution of the per-step latency along the trajectory, kinematics included "
         "(empirical CDF; the dotted line is the 1 kHz deadline).")
+    maxdet = [a for a in algs if info.get(a, {}).get("maxdet", True)]
+    baselines = [a for a in algs if a in BASELINES]
     add("trajectory_forces.png",
-        plots.trajectory_forces(traj, out / "trajectory_forces.png", algs),
-        "Normal force of each finger along the trajectory (paper Figs. 9-11a); the max-det "
-        "algorithms coincide, the baselines optimize other costs.")
+        plots.trajectory_forces(traj, out / "trajectory_forces.png", maxdet, baselines),
+        "Optimal normal force of each finger along the trajectory (paper Figs. 9-11a): the "
+        "max-det algorithms (solid) coincide; dashed: baselines that minimize other costs "
+        "(" + ", ".join(baselines) + ").  The feasible points of htl-phase1 and gradient "
+        "are not drawn.")
     return made
 
 

@@ -275,14 +275,13 @@ def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
         _touch(case.problem)
         for _ in range(config.warmup):
             measure(solver, case.problem, s)
-        rows = []
         for r in reps:
-            rows.append(result_row(case, a, s, r, measure(solver, case.problem, s)))
+            row = result_row(case, a, s, r, measure(solver, case.problem, s))
+            table.add([row])  # journaled at once: a kill loses no measured row
+            summary.rows += 1
+            summary.statuses.setdefault(a, Counter())[row["status"]] += 1
             if progress:
                 progress(f"{a} [{s.name}] {case.set}", 1)
-        table.add(rows)
-        summary.rows += len(rows)
-        summary.statuses.setdefault(a, Counter()).update(row["status"] for row in rows)
     return summary
 
 
