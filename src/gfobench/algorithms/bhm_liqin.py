@@ -1,0 +1,84 @@
+"""BHM with Li and Qin's block inverse: the flow of ``bhm`` with (B B^T)^-1 split into an
+off-line part (B1, B11^-1 = (B1 B1^T)^-1, once per list of contact models) and an on-line
+part (B12 = B1 B2^T, B22 = B2 B2^T, E = B11^-1 B12 and the 6 x 6
+Delta = B22 - B12^T B11^-1 B12, conventions.md section 5; note the minus).
+
+P v = v - B1^T u1 - B2^T u2 with u2 = Delta^-1 (B2 v - E^T B1 v), u1 = B11^-1 B1 v - E u2,
+the blockwise product with (B B^T)^-1 = [[B11^-1 + E Delta^-1 E^T, -E Delta^-1],
+[-Delta^-1 E^T, Delta^-1]]; the big inverse is never formed.  Stopping and ``tol`` as in
+``bhm``.  When rank G < 6 the dependent balance rows are dropped (``balance_rows``), so Delta
+stays invertible; f_o outside range(G) gives ``infeasible``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+
+from gfobench.algorithms.bhm import BHM, Projection, structure
+from gfobench.algorithms.bhm_structure import VecStructure, b11_inverse
+from gfobench.problems.problem import GraspProblem
+
+
+@dataclass(frozen=True, eq=False)
+class LiQinOffline:
+    """What Li-Qin computes once per list of contact models."""
+
+    structure: VecStructure
+    B1: sp.csr_matrix
+    B1T: sp.csr_matrix
+    B11_inv: sp.csr_matrix  # block diagonal, tiny blocks: sparse
+
+    @property
+    def B11(self) -> sp.csr_matrix:
+        return (self.B1 @ self.B1T).tocsr()
+
+
+_OFFLINE: dict[tuple, LiQinOffline] = {}
+
+
+def liqin_offline(problem: GraspProblem) -> LiQinOffline:
+    """B1 and B11^-1 for the problem's contact models, cached at module level."""
+    off = _OFFLINE.get(problem.model_key)
+    if off is None:
+        st = structure(problem)
+        off = _OFFLINE[problem.model_key] = LiQinOffline(st, st.B1, st.B1.T.tocsr(),
+                                                         b11_inverse(st))
+    return off
+
+
+def liqin_projection(off: LiQinOffline, B2: sp.csr_matrix) -> Projection:
+    """v -> P v by Li-Qin's block inverse; only the 6 x 6 Delta is inverted here."""
+    B1, B1T, B11_inv = off.B1, off.B1T, off.B11_inv
+    B2T = B2.T.tocsr()
+    B12 = B1 @ B2T  # sparse (l - n) x 6
+    B22 = (B2 @ B2T).toarray()
+    E = (B11_inv @ B12).tocsr()
+    Delta = B22 - (B12.T @ E).toarray()
+    Delta_inv = np.linalg.inv(Delta)
+    ET = E.T.tocsr()
+
+    def project(v: np.ndarray) -> np.ndarray:
+        a = B1 @ v
+        u2 = Delta_inv @ (B2 @ v - ET @ a)
+        u1 = B11_inv @ a - E @ u2
+        return v - B1T @ u1 - B2T @ u2
+
+    return project
+
+
+class BHMLiQin(BHM):
+    name = "bhm-liqin"
+    description = "BHM gradient flow with Li-Qin's off-line/on-line block inverse"
+
+    def setup(self, problem: GraspProblem) -> Any:
+        return liqin_offline(problem)
+
+    def structure_of(self, offline: Any) -> VecStructure:
+        return offline.structure
+
+    def projection(self, problem: GraspProblem, offline: Any, B2: sp.csr_matrix) -> Projection:
+        return liqin_projection(offline, B2)
