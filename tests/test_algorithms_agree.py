@@ -66,5 +66,6 @@ def test_clarabel_agrees_with_liu_li(grasps, clarabel):
     liu = algorithms.get("liu-li")
     for p, ref in zip(grasps, clarabel, strict=True):
         r = liu.solve(p)
-        assert r.objective <= ref.objective + 1e-9 * max(1.0, abs(ref.objective)), p.name
+        # Clarabel's x violates G x = f_o by ~1e-8, which can lower its phi by as much
+        assert r.objective <= ref.objective + 1e-7 * max(1.0, abs(ref.objective)), p.name
         assert abs(r.objective - ref.objective) <= 1e-6 * max(1.0, abs(r.objective)), p.name
