@@ -244,6 +244,33 @@ def test_an_interrupted_run_keeps_every_measured_row(tmp_path, monkeypatch):
     assert (merged["time_s"] == merged["time_s_after"]).all()  # measured once, kept
 
 
+def test_an_interrupted_trajectory_pass_resumes_where_it_stopped(tmp_path, monkeypatch):
+    cfg = runner.RunConfig(out=str(tmp_path), sets=("trajectory",), algorithms=("htl",),
+                           settings=("mid",), trajectory_budget_s=0.3, quick=True)
+    calls: list = []
+    real = runner.measure
+
+    def flaky(*a, **k):
+        calls.append(1)
+        if len(calls) == 150:
+            raise KeyboardInterrupt
+        return real(*a, **k)
+
+    monkeypatch.setattr(runner, "measure", flaky)
+    with pytest.raises(KeyboardInterrupt):
+        runner.run(cfg, show_progress=False)
+    kept = storage.read_table(tmp_path, TRAJECTORY)
+    assert len(kept) > 50
+    monkeypatch.undo()
+    runner.run(cfg, show_progress=False)
+    df = storage.read_table(tmp_path, TRAJECTORY).sort_values("step")
+    stride = round(1000 / df["rate_hz"].iloc[0])
+    assert df["step"].tolist() == list(range(0, 8001, stride))
+    merged = kept.merge(df, on=list(TRAJECTORY.key), suffixes=("", "_after"))
+    assert len(merged) == len(kept) and (merged["latency_s"] == merged["latency_s_after"]).all()
+    assert df["warm"].sum() == len(df) - 1  # only the first step is cold, resume included
+
+
 _CHILD = """
 import sys
 from gfobench import runner

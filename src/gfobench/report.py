@@ -40,7 +40,8 @@ COLUMN_DOC = {
     "models": "contact models of the contacts (FPC, PCWF, SFCE)",
     "algorithm": "registry name of the algorithm (`gfobench list`)",
     "settings": "tolerance setting (see *Tolerance settings*)",
-    "repetition": "index of the timed solve (warm-up solves are not recorded)",
+    "repetition": "index of the timed solve; warm-up solves are not recorded, and a solve "
+                  "whose warm-up took over 0.2 s is timed once",
     "status": "the solver's status after verification; `wrong` when it claimed `optimal` "
               "(or `infeasible`) and the independent check disagrees",
     "verified": "gfobench.verify accepted the result: balance residual <= 1e-6, strictly "
@@ -139,7 +140,7 @@ def _pct(v: float) -> str:
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    lines += ["| " + " | ".join(str(c).replace("|", "\\|") for c in r) + " |" for r in rows]
     return "\n".join(lines)
 
 
@@ -149,9 +150,10 @@ def _median(s: pd.Series) -> float:
 
 
 def _finite_median(s: pd.Series) -> float:
+    """Median over the defined values (NaN = no reference); inf counts as a large value."""
     v = s.to_numpy(dtype=float)
-    v = v[np.isfinite(v)]
-    return float(np.median(v)) if v.size else math.nan
+    v = v[~np.isnan(v)]
+    return percentile(v, 50) if v.size else math.nan
 
 
 def _p(s: pd.Series, q: float) -> float:
@@ -258,7 +260,7 @@ def settings_section(data: Stored) -> str:
         "",
         _table(["Algorithm", "Description", "Max-det", "Stopping rule (from its module)"],
                [[f"`{a}`", i.get("description", ""), "yes" if i.get("maxdet") else "no",
-                 i.get("stopping", "").replace("|", "/")]
+                 i.get("stopping", "")]
                 for a, i in data.algorithm_info().items() if a in data.algorithms()]),
     ]
     return "\n".join(parts)
@@ -326,6 +328,8 @@ def status_tables(data: Stored) -> str:
         "infeasible": ("Infeasible set", "Grasps that cannot hold their wrench: `infeasible`"
                        " is the only right answer."),
     }
+    setting = _primary_setting(data)
+    res = res[res["settings"] == setting]
     for set_name, (title, text) in titles.items():
         d = res[res["set"] == set_name]
         if d.empty:
@@ -342,8 +346,9 @@ def status_tables(data: Stored) -> str:
                         + [_pct(float(g["verified"].mean())), _ms(_median(g["time_s"])),
                            _gap(_finite_median(g["gap"]))])
         parts += ["", f"## {title}", "",
-                  f"{text}  Status counts over the {first['problem'].nunique()} problems "
-                  "(first repetition); verified share and median time over every solve.",
+                  f"{text}  Setting `{setting}`; status counts over the "
+                  f"{first['problem'].nunique()} problems (first repetition); verified share "
+                  "and median time over every solve.",
                   "", _table(["Algorithm"] + [f"`{s}`" for s in statuses]
                              + ["Verified", "Median [ms]", "Median gap"], rows)]
     return "\n".join(parts).lstrip("\n")
@@ -356,7 +361,15 @@ def trajectory_section(data: Stored) -> str:
     from gfobench.trajectory_run import DEADLINE_S
 
     info = data.last_run.get("trajectory") or {}
-    rows = [[f"`{a}`", f"{s['rate']:g}", str(s["steps"]), _ms(s["median"]), _ms(s["p99"]),
+    n_full, full_rate = info.get("steps"), info.get("rate_hz")
+
+    def steps_cell(s: dict) -> str:
+        if not (n_full and full_rate):
+            return str(s["steps"])
+        expected = len(range(0, int(n_full), max(1, round(full_rate / s["rate"]))))
+        return str(s["steps"]) if s["steps"] >= expected else f"{s['steps']} of {expected} (cut)"
+
+    rows = [[f"`{a}`", f"{s['rate']:g}", steps_cell(s), _ms(s["median"]), _ms(s["p99"]),
              _ms(s["max"]), _pct(s["over"]), _ms(s["kin"]), _ms(s["first"]),
              _pct(s["optimal"]), _pct(s["verified_ref"]), _gap(s["gap"]),
              _num(s["iterations"], "g")] for a, s in stats.items()]
@@ -371,7 +384,9 @@ def trajectory_section(data: Stored) -> str:
         "Latency = kinematics + setup + solve.  "
         + (f"Each algorithm had a budget of {budget:g} s of wall time per pass: a probe of "
            "a few steps picked the highest rate whose steps fit (slow algorithms run every "
-           "s-th step, warm-started from the previous computed one). " if budget else "")
+           "s-th step, warm-started from the previous computed one); a pass that runs past "
+           f"{info.get('pass_cap', 4):g} budgets is cut (marked; `gfobench run` again "
+           "completes it). " if budget else "")
         + "A reference optimum was computed at "
         f"{len(_reference_steps(data.trajectory))} steps (shared by all algorithms); "
         f"*verified* and *gap* refer to those.  Deadline: {DEADLINE_S * 1e3:g} ms.",

@@ -2,7 +2,8 @@
 
 One row per solve in ``OUT/results.parquet`` (schema ``gfobench.schema.RESULTS``).  Per
 (problem, algorithm, settings): one warm-up solve that is not recorded (it fills the solver's
-off-line cache and the problem's lazily computed grasp data), then ``repeat`` timed solves.
+off-line cache and the problem's lazily computed grasp data), then ``repeat`` timed solves
+(one when the warm-up took longer than ``SLOW_S``).
 The clock is the solver harness's (``SolveResult.setup_s + solve_s``): building the problem
 and verifying the result are outside it.  The reference optimum is computed once per problem.
 A solve that fails or raises is a row with its status; the run goes on.
@@ -31,6 +32,9 @@ GRID_SETS: tuple[str, ...] = ("paper", "random", "singular", "infeasible")
 ALL_SETS: tuple[str, ...] = GRID_SETS + ("trajectory",)
 #: algorithms whose per-iteration forces make the convergence plots (paper Figs. 7-8)
 CONVERGENCE_ALGORITHMS: tuple[str, ...] = ("htl", "liu-li")
+#: a solve whose warm-up takes longer than this [s] is timed once, not ``repeat`` times:
+#: its run-to-run noise is small against its length, and the run must fit its budget
+SLOW_S = 0.2
 
 
 @dataclass(frozen=True)
@@ -40,7 +44,7 @@ class RunConfig:
     sets: tuple[str, ...] = ALL_SETS
     algorithms: tuple[str, ...] = ()  # empty: every algorithm whose module imports
     fingers: tuple[int, ...] = (2, 3, 4, 5, 6)
-    count: int = 4  # problems per set and number of fingers
+    count: int = 3  # problems per set and number of fingers
     repeat: int = 5
     settings: tuple[str, ...] = DEFAULT_SETTINGS
     seed: int = 0
@@ -48,7 +52,7 @@ class RunConfig:
     rerun: bool = False
     warmup: int = 1
     #: trajectory experiment: wall-clock budget per algorithm pass (sets its control rate)
-    trajectory_budget_s: float = 15.0
+    trajectory_budget_s: float = 10.0
     time_limit_cap: float | None = None  # caps every setting's time limit (--quick)
     quick: bool = False
 
@@ -121,7 +125,9 @@ def algorithm_info(name: str) -> dict:
 def trajectory_info(config: RunConfig) -> dict:
     from gfobench import trajectory_run as tr
 
+    traj = tr.load_trajectory()
     return {"budget_s": config.trajectory_budget_s, "strides": list(tr.STRIDES),
+            "steps": len(traj), "rate_hz": tr.rate_of(traj), "pass_cap": tr.PASS_CAP,
             "reference_stride": tr.reference_stride(config), "deadline_s": tr.DEADLINE_S,
             "setting": tr.trajectory_setting(config).name}
 
@@ -243,13 +249,23 @@ def result_row(case: Case, algorithm: str, setting: Setting, repetition: int, re
 Progress = Callable[[str, int], None]  # (description, solves done since last call)
 
 
+def slow_tasks(table: storage.Table) -> set[tuple]:
+    """(problem, set, algorithm, settings) whose stored first repetition was slow: they are
+    timed once (see ``SLOW_S``)."""
+    return {(r["problem"], r["set"], r["algorithm"], r["settings"]) for r in table.rows()
+            if r["repetition"] == 0 and r["time_s"] > SLOW_S}
+
+
 def grid_tasks(cases: Sequence[Case], algs: Sequence[str], settings: Sequence[Setting],
-               repeat: int, done: set[tuple]) -> list[tuple[str, Setting, Case, list[int]]]:
+               repeat: int, done: set[tuple], slow: set[tuple] = frozenset()
+               ) -> list[tuple[str, Setting, Case, list[int]]]:
     """(algorithm, setting, case, repetitions still to measure), algorithm-major."""
     tasks = []
     for a in algs:
         for s in settings:
             for c in cases:
+                if (c.name, c.set, a, s.name) in slow:
+                    continue
                 todo = [r for r in range(repeat)
                         if (c.name, c.set, a, s.name, r) not in done]
                 if todo:
@@ -266,15 +282,21 @@ def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
     if config.rerun:
         table.discard([(c.name, c.set, a, s.name, r) for a in algs for s in settings
                        for c in cases for r in range(config.repeat)])
-    tasks = grid_tasks(cases, algs, settings, config.repeat, table.keys())
-    summary.skipped += len(algs) * len(settings) * len(cases) * config.repeat - sum(
-        len(t[3]) for t in tasks)
+    tasks = grid_tasks(cases, algs, settings, config.repeat, table.keys(), slow_tasks(table))
+    summary.skipped += len(table.keys() & {
+        (c.name, c.set, a, s.name, r) for a in algs for s in settings for c in cases
+        for r in range(config.repeat)})
     for a, s, case, reps in tasks:
         solver = solvers[a]
         ensure_reference(case)
         _touch(case.problem)
+        t0 = time.perf_counter()
         for _ in range(config.warmup):
             measure(solver, case.problem, s)
+        if config.warmup and time.perf_counter() - t0 > SLOW_S * config.warmup:
+            if progress:
+                progress(f"{a} [{s.name}] {case.set}", len([r for r in reps if r > 0]))
+            reps = [r for r in reps if r == 0]  # a slow solve is timed once
         for r in reps:
             row = result_row(case, a, s, r, measure(solver, case.problem, s))
             table.add([row])  # journaled at once: a kill loses no measured row
@@ -290,11 +312,10 @@ def _touch(problem: GraspProblem) -> None:
     problem.G, problem.reduction, problem.lmi  # noqa: B018
 
 
-def count_grid_solves(config: RunConfig, cases, algs, done: set[tuple]) -> int:
+def count_grid_solves(config: RunConfig, cases, algs, table: storage.Table) -> int:
     settings = [config.setting(s) for s in config.settings]
-    if config.rerun:
-        done = set()
-    return sum(len(t[3]) for t in grid_tasks(cases, algs, settings, config.repeat, done))
+    done, slow = (set(), set()) if config.rerun else (table.keys(), slow_tasks(table))
+    return sum(len(t[3]) for t in grid_tasks(cases, algs, settings, config.repeat, done, slow))
 
 
 # -- plot data: convergence on the experiment grasp, Algorithm 1 on Example 1 ----------
@@ -387,7 +408,7 @@ def run(config: RunConfig, *, argv: Sequence[str] | None = None, console=None,
                 bar.update(task, description="trajectory: probing control rates")
                 plan = plan_trajectory(config, algs, out)
                 probe_all(plan, solvers)
-            total = count_grid_solves(config, cases, algs, table.keys()) + (
+            total = count_grid_solves(config, cases, algs, table) + (
                 plan.pending_steps if plan else 0)
             bar.update(task, total=max(total, 1), completed=0)
 

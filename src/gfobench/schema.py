@@ -184,6 +184,7 @@ TRAJECTORY = Schema(
         ("gap", "float64"),  # nan where no reference was computed
         ("warm", "bool"),  # started from the previous step's forces
         ("normal_forces", "list"),  # x_n of every finger [N]
+        ("x", "list"),  # the forces x (empty without a result): the next step's warm start
     ),
     key=("algorithm", "settings", "step"),
 )

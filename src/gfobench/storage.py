@@ -14,6 +14,7 @@ import json
 import math
 import os
 import platform
+import shlex
 import subprocess
 import sys
 import time
@@ -220,7 +221,7 @@ def run_metadata(argv: Sequence[str] | None, config: Mapping[str, object]) -> di
 
     return {
         "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
-        "command": "gfobench " + " ".join(argv if argv is not None else sys.argv[1:]),
+        "command": "gfobench " + shlex.join(argv if argv is not None else sys.argv[1:]),
         "gfobench": __version__,
         "git_commit": _git_commit(),
         "python": platform.python_version(),

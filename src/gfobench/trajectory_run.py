@@ -34,10 +34,11 @@ STRIDES: tuple[int, ...] = (1, 2, 4, 5, 8, 10, 16, 20, 40, 80, 160, 400, 800)
 REFERENCE_STRIDE = 80  # every stride divides it or is a multiple of it
 QUICK_REFERENCE_STRIDE = 400
 DEADLINE_S = 1e-3  # the 1 kHz control loop's deadline
-PROBE_STEPS = 2
-PROBE_AT = (0.25, 0.5, 0.75)  # where along the trajectory the probe samples
-SAFETY = 1.25  # margin on the probe's estimate
-BATCH = 500  # rows per journal write
+PROBE_STEPS = 3
+PROBE_AT = (0.1, 0.3, 0.5, 0.7, 0.9)  # where along the trajectory the probe samples
+SAFETY = 1.5  # margin on the probe's estimate
+PASS_CAP = 4.0  # a pass that runs past PASS_CAP budgets stops (a later run resumes it)
+PROGRESS_EVERY = 50  # steps per progress-bar update
 
 
 @dataclass
@@ -48,6 +49,9 @@ class Pass:
     stride: int = 1
     done: bool = False
     step_cost_s: float = math.nan  # probe estimate of one step's wall time
+    probed: bool = False  # the stride is decided (probed, or kept from a partial pass)
+    resume_at: int = 0  # index into the pass's steps where measuring (re)starts
+    x_prev: np.ndarray | None = None  # warm start of the step at resume_at
 
 
 @dataclass
@@ -64,7 +68,7 @@ class TrajectoryPlan:
 
     @property
     def pending_steps(self) -> int:
-        return sum(len(self.steps(p)) for p in self.passes if not p.done)
+        return sum(len(self.steps(p)) - p.resume_at for p in self.passes if not p.done)
 
     def steps(self, p: Pass) -> range:
         return range(0, len(self.traj), p.stride)
@@ -86,39 +90,44 @@ def load_trajectory(rate_hz: float = 1000.0):
     return trajectory(rate=rate_hz)
 
 
-def _rate(traj) -> float:
+def rate_of(traj) -> float:
     t = np.asarray(traj.times, float)
     return float(1.0 / np.median(np.diff(t))) if t.size > 1 else 1.0
 
 
 def plan_trajectory(config, algs: Sequence[str], out: Path) -> TrajectoryPlan:
-    """Which passes are still to run (resume), with their control rate decided."""
+    """Which passes are still to run.  A complete stored pass is kept; a partial one (a run
+    killed mid-pass) resumes after its last stored step, warm-started from its stored x."""
     traj = load_trajectory()
     setting = trajectory_setting(config)
     table = storage.Table(out, TRAJECTORY)
-    plan = TrajectoryPlan(traj, setting, table, [], _rate(traj), config.trajectory_budget_s,
+    plan = TrajectoryPlan(traj, setting, table, [], rate_of(traj), config.trajectory_budget_s,
                           config.rerun, reference_stride(config))
-    stored: dict[str, list[tuple]] = {}
-    rates: dict[str, float] = {}
+    stored: dict[str, dict[int, dict]] = {}
     for row in table.rows():
         if row["settings"] == setting.name:
-            stored.setdefault(row["algorithm"], []).append(row["step"])
-            rates[row["algorithm"]] = row["rate_hz"]
+            stored.setdefault(row["algorithm"], {})[row["step"]] = row
     n = len(traj)
     for a in algs:
         p = Pass(a)
-        if a in stored and not config.rerun:
-            p.stride = max(1, round(plan.full_rate_hz / rates[a]))
-            last = ((n - 1) // p.stride) * p.stride
-            p.done = max(stored[a]) == last and len(stored[a]) == len(range(0, n, p.stride))
-        if not p.done:
-            table.discard([(a, setting.name, s) for s in stored.get(a, [])])
+        rows = stored.get(a, {})
+        if rows and not config.rerun:
+            stride = max(1, round(plan.full_rate_hz / next(iter(rows.values()))["rate_hz"]))
+            grid = list(range(0, n, stride))
+            if sorted(rows) == grid[: len(rows)]:  # a prefix of the pass: keep it
+                p.stride, p.done = stride, len(rows) == len(grid)
+                p.resume_at = len(rows)
+                p.probed = True
+                last = rows[grid[len(rows) - 1]]["x"]
+                p.x_prev = np.asarray(last, float) if last else None
+        if p.resume_at == 0:
+            table.discard([(a, setting.name, s) for s in rows])
         plan.passes.append(p)
     return plan
 
 
 def _probe_cost(plan: TrajectoryPlan, solver, stride: int) -> float:
-    """Median wall time of a warm-started step ``stride`` after a solved one, sampled along
+    """Mean wall time of a warm-started step ``stride`` after a solved one, sampled along
     the trajectory (the contacts move fastest mid-way), verification included."""
     from gfobench.runner import measure
 
@@ -135,7 +144,7 @@ def _probe_cost(plan: TrajectoryPlan, solver, stride: int) -> float:
             costs.append(time.perf_counter() - t0)
             if res.x is not None:
                 x_prev = res.x
-    return float(np.median(costs))
+    return float(np.mean(costs))  # the budget is about the total: the mean, not the median
 
 
 def _probe(plan: TrajectoryPlan, p: Pass, solver) -> None:
@@ -157,7 +166,7 @@ def _probe(plan: TrajectoryPlan, p: Pass, solver) -> None:
         i = next((j for j in range(i + 1, len(STRIDES)) if fits(STRIDES[j], cost)),
                  len(STRIDES) - 1)
         cost = _probe_cost(plan, solver, STRIDES[i])
-    p.stride, p.step_cost_s = STRIDES[i], cost
+    p.stride, p.step_cost_s, p.probed = STRIDES[i], cost, True
 
 
 def _verify(plan: TrajectoryPlan, problem, res, step: int, *, reference: bool):
@@ -194,11 +203,14 @@ def run_pass(plan: TrajectoryPlan, p: Pass, solver,
 
     s, traj = plan.setting, plan.traj
     rate = plan.full_rate_hz / p.stride
-    x_prev = None
+    x_prev = p.x_prev
     rows: list[dict] = []
     times = np.asarray(traj.times, float)
     count = 0
-    for step in plan.steps(p):
+    t_pass = time.perf_counter()
+    for step in plan.steps(p)[p.resume_at:]:
+        if time.perf_counter() - t_pass > PASS_CAP * plan.budget_s:
+            break  # the probe was far off: keep the run's time bounded; resumable
         t0 = time.perf_counter()
         problem = traj.problem(step)
         kin = time.perf_counter() - t0
@@ -215,21 +227,19 @@ def run_pass(plan: TrajectoryPlan, p: Pass, solver,
             "verified": bool(verified), "iterations": int(res.iterations),
             "objective": float(res.objective), "gap": float(gap), "warm": x_prev is not None,
             "normal_forces": [float(v) for v in normals],
+            "x": [] if res.x is None else [float(v) for v in res.x],
         })
         if res.x is not None:
             x_prev = res.x
-        if len(rows) >= BATCH:
-            plan.table.add(rows)
-            count += len(rows)
-            if progress:
-                progress(f"trajectory: {p.algorithm} @ {rate:g} Hz", len(rows))
-            rows = []
-    plan.table.add(rows)
-    count += len(rows)
-    if progress and rows:
-        progress(f"trajectory: {p.algorithm} @ {rate:g} Hz", len(rows))
+        plan.table.add(rows)  # journaled at once: a kill loses no measured step
+        count += 1
+        rows.clear()
+        if progress and count % PROGRESS_EVERY == 0:
+            progress(f"trajectory: {p.algorithm} @ {rate:g} Hz", PROGRESS_EVERY)
+    if progress and count % PROGRESS_EVERY:
+        progress(f"trajectory: {p.algorithm} @ {rate:g} Hz", count % PROGRESS_EVERY)
     plan.table.flush()
-    p.done = True
+    p.done = p.resume_at + count == len(plan.steps(p))
     return count
 
 
@@ -251,7 +261,8 @@ def probe_all(plan: TrajectoryPlan, solvers: dict) -> None:
     (outside every pass's budget)."""
     pending = [p for p in plan.passes if not p.done]
     for p in pending:
-        _probe(plan, p, solvers[p.algorithm])
+        if not p.probed:
+            _probe(plan, p, solvers[p.algorithm])
     if pending:
         for step in range(0, len(plan.traj), plan.reference_stride):
             _reference(plan, plan.traj.problem(step), step)

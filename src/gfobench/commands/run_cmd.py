@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
 
 from gfobench.cli import CliError
@@ -23,7 +22,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--algorithms", nargs="+", metavar="NAME",
                    help="algorithms (default: every available one; see gfobench list)")
     p.add_argument("--fingers", default="2-6", help="numbers of fingers: 2-6 or 3,4 (default 2-6)")
-    p.add_argument("--count", type=int, help="problems per set and number of fingers (default 4)")
+    p.add_argument("--count", type=int, help="problems per set and number of fingers (default 3)")
     p.add_argument("--repeat", type=int, help="timed repetitions per solve (default 5)")
     p.add_argument("--settings", nargs="+", metavar="NAME",
                    help="tolerance settings: low mid high (default: all three)")
@@ -34,7 +33,7 @@ def add_parser(subparsers) -> None:
                         "short trajectory passes): under a minute")
     p.add_argument("--rerun", action="store_true", help="measure again rows already stored")
     p.add_argument("--trajectory-budget", type=float, metavar="SECONDS",
-                   help="wall time per algorithm along the trajectory (default 15, quick 1)")
+                   help="wall time per algorithm along the trajectory (default 10, quick 0.5)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=handle)
 
@@ -110,6 +109,25 @@ def config_from_args(args):
     return cfg
 
 
+def command_line(args) -> list[str]:
+    """The options of this run as a command line (for the run metadata)."""
+    argv = ["run"]
+    for opt in ("sets", "algorithms", "settings"):
+        if getattr(args, opt) is not None:
+            argv += [f"--{opt}", *getattr(args, opt)]
+    if args.fingers != "2-6":
+        argv += ["--fingers", args.fingers]
+    for opt in ("count", "repeat", "trajectory_budget"):
+        if getattr(args, opt) is not None:
+            argv += [f"--{opt.replace('_', '-')}", f"{getattr(args, opt):g}"]
+    if args.seed != 0:
+        argv += ["--seed", str(args.seed)]
+    argv += ["--out", args.out]
+    argv += [f"--{f.replace('_', '-')}" for f in ("quick", "rerun", "no_progress")
+             if getattr(args, f)]
+    return argv
+
+
 def handle(args) -> int:
     from rich.console import Console
 
@@ -117,7 +135,7 @@ def handle(args) -> int:
 
     cfg = config_from_args(args)
     console = Console(stderr=True)
-    argv = sys.argv[1:] if getattr(args, "argv", None) is None else args.argv
+    argv = command_line(args)
     summary = runner.run(cfg, argv=argv, console=console, show_progress=not args.no_progress)
     path = report.build(cfg.out)
     print_summary(cfg.out, summary, Console())
