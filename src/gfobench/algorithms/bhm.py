@@ -5,22 +5,22 @@ Barriers (conventions.md section 4): ``barrier="logdet"`` (default, the [38] var
 minimizes f(Q) = Tr(Wp Q) - log det Q over B vec(Q) = r, the max-det optimum; ``"inverse"``
 (eq. (9)) minimizes Tr(Wp Q + Wi Q^-1), its own optimum (Wi = I unless given).
 
-Discretization: q_{k+1} = q_k + a_k d_k with d_k = P vec(-grad f(Q_k)) (eq. (12)), a_k the
-Barzilai-Borwein length s.s / s.y, halved until Q_{k+1} > 0 (Cholesky) and the nonmonotone
-Armijo test f_{k+1} <= max(last 10 f) + 1e-4 a_k g.d holds.  Started from a strictly feasible
-point: ``start`` projected onto G x = f_o if that is inside the cones, else the Liu-Li initial
-point (``initial.initial_point``).
+Discretization: q_{k+1} = q_k + a_k d_k with d_k = P vec(-grad f(Q_k)), the direction of (12),
+and a_k a Barzilai-Borwein length (ABBmin: s.s / s.y, or the smallest recent s.y / y.y when
+the two disagree), halved until Q_{k+1} > 0 (Cholesky) and the nonmonotone Armijo test
+f_{k+1} <= max(last 30 f) (1 + 1e-12) - 1e-4 a_k ||P g||^2 holds (the 1e-12: log det of an
+ill-conditioned Q is only known to ~1e-13 relative).  Started from a strictly feasible point:
+``start`` projected onto G x = f_o if inside the cones, else the Liu-Li initial point.
 
-Stopping (``tol`` = target absolute suboptimality in f): the Hessian of -log det is
-Q^-1 (x) Q^-1 >= I / lambda_max(Q)^2, so the Newton decrement satisfies
-lambda^2 <= lambda_max(Q)^2 ||P g||^2, and f - f* <= lambda^2 for lambda <= 0.68 (self-
-concordance); stop when lambda_max(Q)^2 ||P g||^2 <= tol, with lambda_max(Q) bounded by
-min(||Q||_F, ||Q||_inf).  For the inverse barrier the local strong-convexity modulus
-2 lambda_min(Wi) / lambda_max(Q)^3 gives the estimate lambda_max(Q)^3 ||P g||^2 /
-(4 lambda_min(Wi)).  With the log-det barrier f(Q(x)) = phi(x) exactly, so ``tol`` is
-the harness's phi tolerance.
+Stopping, ``tol`` = target absolute suboptimality in f (= phi for the log-det barrier, since
+Tr(Wp Q(x)) = e0^T x): Z = Q^-1 + mat(P g) (log det) or Q^-1 Wi Q^-1 + mat(P g) (inverse) is
+dual feasible (Z - Wp in range(B^T)), so its duality gap bounds f - f*; stop when it is
+<= tol.  Log det: gap <= d^2 / (2 (1 - d)) with d^2 = Tr(Q D Q D), D = mat(P g); inverse:
+gap = ||R W^-1 (W Z W)^1/2 - R^-T W||_F^2 with Q = R^T R, W = Wi^1/2.  That bound is loose
+when Q is ill-conditioned, so every 50 iterations and before giving up the exact reduced
+Newton decrement (in x = x0 + V y) is also tried: f - f* <= -lambda - log(1 - lambda) for
+log det, ~ lambda^2 / 2 for the inverse barrier.  Neither certificate changes the steps.
 """
-
 from __future__ import annotations
 
 import math
@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
-from scipy.linalg.lapack import dpotrf, dpotri
+from scipy.linalg.lapack import dpotrf, dpotri, dpotrs
 
 from gfobench.algorithms.base import Deadline, RunOutput, Solver
 from gfobench.algorithms.bhm_structure import (
@@ -69,10 +69,13 @@ def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix) -> Projection:
     """v -> P v with P = I - B^T (B B^T)^-1 B, B = [B1; B2], B B^T formed and factored here."""
     B = sp.vstack((B1, B2), format="csr")
     BT = B.T.tocsr()
-    factor = sla.cho_factor((B @ BT).toarray(), lower=True, check_finite=False)
+    L, info = dpotrf((B @ BT).toarray(), lower=1, clean=1)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"B B^T is not positive definite (potrf info {info})")
 
     def project(v: np.ndarray) -> np.ndarray:
-        return v - BT @ sla.cho_solve(factor, B @ v, check_finite=False)
+        z, _ = dpotrs(L, B @ v, lower=1)
+        return v - BT @ z
 
     return project
 
@@ -99,8 +102,8 @@ def _evaluate(q: np.ndarray, wp: np.ndarray, l0: int, Wi: np.ndarray | None):
     Qi, info = dpotri(R, lower=0)
     if info != 0:
         return math.inf, None, None, None
-    Qi = np.triu(Qi)
-    Qi += np.triu(Qi, 1).T
+    Qi = Qi + Qi.T  # dpotri fills the upper triangle; the lower one is zero (clean=1)
+    Qi.flat[:: l0 + 1] *= 0.5
     if Wi is None:
         return float(wp @ q) - 2.0 * float(np.log(d).sum()), wp - Qi.reshape(-1), R, Qi
     QiWQi = Qi @ Wi @ Qi

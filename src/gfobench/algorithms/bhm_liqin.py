@@ -51,21 +51,25 @@ def liqin_offline(problem: GraspProblem) -> LiQinOffline:
 
 
 def liqin_projection(off: LiQinOffline, B2: sp.csr_matrix) -> Projection:
-    """v -> P v by Li-Qin's block inverse; only the 6 x 6 Delta is inverted here."""
+    """v -> P v by Li-Qin's block inverse; only the 6 x 6 Delta is inverted here.
+
+    B2 has 6 rows: its dense copy makes the on-line products cheaper than sparse ones.
+    """
     B1, B1T, B11_inv = off.B1, off.B1T, off.B11_inv
-    B2T = B2.T.tocsr()
-    B12 = B1 @ B2T  # sparse (l - n) x 6
-    B22 = (B2 @ B2T).toarray()
-    E = (B11_inv @ B12).tocsr()
-    Delta = B22 - (B12.T @ E).toarray()
+    B2d = B2.toarray()
+    B2dT = np.ascontiguousarray(B2d.T)
+    B12 = B1 @ B2dT  # (l - n) x 6, nonzero on the tie rows only
+    B22 = B2d @ B2dT
+    E = B11_inv @ B12
+    Delta = B22 - B12.T @ E
     Delta_inv = np.linalg.inv(Delta)
-    ET = E.T.tocsr()
+    ET = np.ascontiguousarray(E.T)
 
     def project(v: np.ndarray) -> np.ndarray:
         a = B1 @ v
-        u2 = Delta_inv @ (B2 @ v - ET @ a)
+        u2 = Delta_inv @ (B2d @ v - ET @ a)
         u1 = B11_inv @ a - E @ u2
-        return v - B1T @ u1 - B2T @ u2
+        return v - B1T @ u1 - B2dT @ u2
 
     return project
 

@@ -125,5 +125,10 @@ def balance_rows(problem: GraspProblem) -> tuple[np.ndarray, np.ndarray]:
 
 
 def balance_matrix(st: VecStructure, G: np.ndarray) -> sp.csr_matrix:
-    """B2 = G S: column read_index[q] carries G[:, q] / read_coef[q]."""
-    return sp.csr_matrix(G) @ st.S
+    """B2 = G S: column read_index[q] carries G[:, q] / read_coef[q] (built directly)."""
+    order = np.argsort(st.read_index)
+    rows, n = G.shape
+    data = (G[:, order] / st.read_coef[order]).ravel()
+    indices = np.tile(st.read_index[order], rows)
+    return sp.csr_matrix((data, indices, np.arange(0, rows * n + 1, n)),
+                         shape=(rows, st.size))
