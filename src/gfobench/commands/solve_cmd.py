@@ -29,7 +29,7 @@ def solve_one(problem, algorithm: str, tol: float | None) -> dict:
     from gfobench.verify import verify
 
     solver = algorithms.get(algorithm)
-    problem.G, problem.reduction  # the grasp data, off the clock
+    problem.prepare()  # the grasp data, off the clock
     result = solver.solve(problem, tol=tol)
     check = verify(problem, result, None, tol=result_tol(solver, tol), maxdet=False,
                    strict=solver.strict)

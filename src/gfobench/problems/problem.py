@@ -210,6 +210,11 @@ class GraspProblem:
         """G x = f_o has a solution."""
         return self.reduction.balance_residual <= 1e-9
 
+    def prepare(self) -> GraspProblem:
+        """Compute the grasp data (G, x0, V, the LMI basis) now, e.g. before a timed solve."""
+        _ = self.G, self.reduction, self.lmi, self.weights, self.normal_index
+        return self
+
     # -- evaluation --------------------------------------------------------------------
     def Q(self, x: np.ndarray) -> np.ndarray:
         """Q(x) as a dense block-diagonal matrix (eq. (7))."""
