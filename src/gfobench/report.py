@@ -385,7 +385,7 @@ def trajectory_section(data: Stored) -> str:
         + (f"Each algorithm had a budget of {budget:g} s of wall time per pass: a probe of "
            "a few steps picked the highest rate whose steps fit (slow algorithms run every "
            "s-th step, warm-started from the previous computed one); a pass that runs past "
-           f"{info.get('pass_cap', 4):g} budgets is cut (marked; `gfobench run` again "
+           f"{info.get('pass_cap', 2):g} budgets is cut (marked; `gfobench run` again "
            "completes it). " if budget else "")
         + "A reference optimum was computed at "
         f"{len(_reference_steps(data.trajectory))} steps (shared by all algorithms); "

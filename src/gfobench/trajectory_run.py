@@ -36,8 +36,9 @@ QUICK_REFERENCE_STRIDE = 400
 DEADLINE_S = 1e-3  # the 1 kHz control loop's deadline
 PROBE_STEPS = 3
 PROBE_AT = (0.1, 0.3, 0.5, 0.7, 0.9)  # where along the trajectory the probe samples
-SAFETY = 1.5  # margin on the probe's estimate
-PASS_CAP = 4.0  # a pass that runs past PASS_CAP budgets stops (a later run resumes it)
+PROBE_TRIM = 2  # largest probe samples left out of the mean
+SAFETY = 1.3  # margin on the probe's estimate
+PASS_CAP = 2.0  # a pass that runs past PASS_CAP budgets stops (a later run resumes it)
 PROGRESS_EVERY = 50  # steps per progress-bar update
 
 
@@ -144,7 +145,10 @@ def _probe_cost(plan: TrajectoryPlan, solver, stride: int) -> float:
             costs.append(time.perf_counter() - t0)
             if res.x is not None:
                 x_prev = res.x
-    return float(np.mean(costs))  # the budget is about the total: the mean, not the median
+    # the budget is about the total, so a mean; trimmed of the largest samples, which on a
+    # busy machine are scheduler hiccups rather than the algorithm
+    costs = np.sort(costs)[: max(1, len(costs) - PROBE_TRIM)]
+    return float(np.mean(costs))
 
 
 def _probe(plan: TrajectoryPlan, p: Pass, solver) -> None:
