@@ -36,7 +36,7 @@ def test_solve(benchmark, name, grasp):
     if not importable(name):
         pytest.skip(f"{name} is not implemented yet")
     problem = grasps()[grasp]
-    problem.G, problem.reduction, problem.lmi  # noqa: B018  grasp data, off the clock
+    problem.prepare()  # grasp data, off the clock
     solver = make_solver(name)
     result = solver.solve(problem, tol=TOL)  # warm-up: fills the off-line cache
     once = 1e-6

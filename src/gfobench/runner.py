@@ -289,7 +289,7 @@ def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
     for a, s, case, reps in tasks:
         solver = solvers[a]
         ensure_reference(case)
-        _touch(case.problem)
+        case.problem.prepare()  # grasp data off the clock
         t0 = time.perf_counter()
         for _ in range(config.warmup):
             measure(solver, case.problem, s)
@@ -305,11 +305,6 @@ def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
             if progress:
                 progress(f"{a} [{s.name}] {case.set}", 1)
     return summary
-
-
-def _touch(problem: GraspProblem) -> None:
-    """Compute the problem's grasp data (G, x0, V, the LMI basis) off the clock."""
-    problem.G, problem.reduction, problem.lmi  # noqa: B018
 
 
 def count_grid_solves(config: RunConfig, cases, algs, table: storage.Table) -> int:
