@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
-from scipy.linalg.lapack import dpotrf, dpotri, dpotrs
+from scipy.linalg.lapack import dpotrf, dpotrs
 
 from gfobench.algorithms.base import Deadline, RunOutput, Solver
 from gfobench.algorithms.bhm_structure import (
@@ -99,11 +99,10 @@ def _evaluate(q: np.ndarray, wp: np.ndarray, l0: int, Wi: np.ndarray | None):
     d = np.diagonal(R)
     if info != 0 or np.any(d <= 0):
         return math.inf, None, None, None
-    Qi, info = dpotri(R, lower=0)
+    Qi, info = dpotrs(R, np.eye(l0), lower=0)  # (dpotri is ~1000x slower with threaded BLAS)
     if info != 0:
         return math.inf, None, None, None
-    Qi = Qi + Qi.T  # dpotri fills the upper triangle; the lower one is zero (clean=1)
-    Qi.flat[:: l0 + 1] *= 0.5
+    Qi = 0.5 * (Qi + Qi.T)
     if Wi is None:
         return float(wp @ q) - 2.0 * float(np.log(d).sum()), wp - Qi.reshape(-1), R, Qi
     QiWQi = Qi @ Wi @ Qi
