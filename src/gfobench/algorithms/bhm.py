@@ -139,7 +139,7 @@ def inverse_gap(R: np.ndarray, Qi: np.ndarray, pg: np.ndarray, Wh: np.ndarray | 
     C = (U * np.sqrt(mu)) @ U.T
     if Wh_inv is not None:
         C = Wh_inv @ C
-    F = R @ C - sla.solve_triangular(R, W, trans="T", check_finite=False)
+    F = R @ (C - Qi @ W)  # R^-T = R Q^-1
     return float(np.sum(F * F))
 
 
