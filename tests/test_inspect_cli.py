@@ -6,10 +6,15 @@ import json
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from gfobench.analysis import inspect_problem
 from gfobench.cli import main
+from gfobench.errors import InvalidProblem
 from gfobench.problems.generators import generate
 from gfobench.problems.io import save_problems
+from gfobench.problems.problem import GraspProblem
 
 S3 = np.sqrt(3.0)
 G_PRINTED = np.array([
@@ -116,3 +121,25 @@ def test_invalid_files_exit_2_with_one_line(tmp_path, capsys, text, expected):
 def test_missing_file_exit_2(tmp_path, capsys):
     code, out, err = run(capsys, tmp_path / "nope.json")
     assert code == 2 and "nope.json" in err and len(err.strip().splitlines()) == 1
+
+
+finite = st.floats(allow_nan=False, allow_infinity=False)
+vec3 = st.lists(finite, min_size=3, max_size=3)
+contact = st.fixed_dictionaries(
+    {"position": vec3, "normal": vec3, "model": st.sampled_from(["FPC", "PCWF", "SFCE"]),
+     "mu": finite, "mu_torsion": finite}, optional={"tangent": vec3})
+
+
+@settings(max_examples=100, deadline=None)
+@given(contacts=st.lists(contact, min_size=1, max_size=4),
+       wrench=st.lists(finite, min_size=6, max_size=6))
+def test_any_accepted_problem_is_analysed_or_invalid(contacts, wrench):
+    """Extreme but finite numbers: a finite report or InvalidProblem, nothing else."""
+    try:
+        problem = GraspProblem.from_dict({"contacts": contacts, "wrench": wrench})
+        rep = inspect_problem(problem)
+    except InvalidProblem as exc:
+        assert "\n" not in str(exc)
+        return
+    json.dumps(rep, allow_nan=False)
+    assert rep["rank_G"] + rep["internal_dim"] == rep["n"]

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from gfobench.errors import InvalidProblem
 from gfobench.problems.closure import TOL, closure_margin
 from gfobench.problems.problem import GraspProblem
 
@@ -20,8 +21,41 @@ def inspect_problem(problem: GraspProblem) -> dict:
 
     ``lambda_min_G0`` is lambda_min(G~0) = lambda_min(Q(x0)) (Example 1: -3.33);
     ``closure_margin`` is max lambda_min(Q(x)) over internal forces with x_n <= 1
-    (force closure iff rank G = 6 and it is > 0, Remark 1).
+    (force closure iff rank G = 6 and it is > 0, Remark 1).  Numbers so large that the
+    grasp data overflows raise InvalidProblem.
     """
+    try:
+        rep = _inspect(problem)
+    except InvalidProblem:
+        raise
+    except (np.linalg.LinAlgError, ArithmeticError, ValueError) as exc:
+        raise InvalidProblem(f"{problem.name}: numbers too large to analyse ({exc})") from None
+    bad = [key for key, v in rep.items() if not _finite(v)]
+    if bad:
+        raise InvalidProblem(f"{problem.name}: {', '.join(bad)} not finite (numbers too large)")
+    return rep
+
+
+def _finite(value: object) -> bool:
+    if isinstance(value, float):
+        return math.isfinite(value)
+    if isinstance(value, list):
+        return all(map(_finite, value))
+    return True
+
+
+def _check_finite(problem: GraspProblem) -> None:
+    """LAPACK may never return on non-finite input: check G, then x0 and V, first."""
+    checks = (("G", lambda: [problem.G]), ("x0", lambda: [problem.x0]),
+              ("V", lambda: [problem.V]),
+              ("LMI basis", lambda: [g.E for g in problem.lmi.groups]))
+    for what, arrays in checks:
+        if not all(np.all(np.isfinite(a)) for a in arrays()):
+            raise InvalidProblem(f"{problem.name}: {what} not finite (numbers too large)")
+
+
+def _inspect(problem: GraspProblem) -> dict:
+    _check_finite(problem)
     margin = closure_margin(problem)
     rank = problem.rank_G
     return {

@@ -24,7 +24,7 @@ from functools import lru_cache
 import cvxpy as cp
 import numpy as np
 
-from gfobench.errors import GfobenchError
+from gfobench.errors import GfobenchError, InvalidProblem
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
 
@@ -86,19 +86,27 @@ def closure_margin(problem: GraspProblem) -> float:
     slots, d = _slots(problem)
     A = np.zeros((6, 4 * k))
     A[:, slots] = problem.G / d
+    cap = np.where(problem.mu > 0, problem.mu, 1.0)
+    scale = float(cap.max())  # the problem is homogeneous: solve with caps <= 1
+    try:
+        A = np.linalg.svd(A, full_matrices=False)[2][:6]
+    except (np.linalg.LinAlgError, ValueError):
+        A = np.full((6, 4 * k), np.nan)
+    if not (np.all(np.isfinite(A)) and np.isfinite(scale)):
+        raise InvalidProblem(f"{problem.name}: grasp data not finite (numbers too large)")
     absent = np.ones(4 * k)
     absent[slots] = 0.0
     lmi = _closure_lmi(k)
-    lmi.A.value = np.linalg.svd(A, full_matrices=False)[2][:6]
+    lmi.A.value = A
     lmi.absent.value = absent
-    lmi.cap.value = np.where(problem.mu > 0, problem.mu, 1.0)
+    lmi.cap.value = cap / scale
     try:
         lmi.problem.solve(solver=cp.CLARABEL)
     except cp.SolverError as exc:
         raise GfobenchError(f"force-closure LMI failed: {exc}") from None
     if lmi.problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or lmi.t.value is None:
         raise GfobenchError(f"force-closure LMI ended with status {lmi.problem.status}")
-    return max(float(lmi.t.value), 0.0)
+    return max(float(lmi.t.value), 0.0) * scale
 
 
 def force_closure(problem: GraspProblem, tol: float = TOL) -> bool:

@@ -172,6 +172,9 @@ class Contact:
                 if mu_torsion is None:
                     raise InvalidProblem(f"{where}: mu_torsion is missing (required for SFCE)")
                 mut_v = _positive(mu_torsion, where, "mu_torsion")
+                if not math.isfinite(mu_v / mut_v):  # the LMI block holds mu / mu_torsion
+                    raise InvalidProblem(f"{where}: mu / mu_torsion is not finite "
+                                         f"(mu_torsion = {mut_v} too small)")
         return cls(position=p, normal=n, model=m, mu=mu_v, mu_torsion=mut_v, tangent=t)
 
     @property
