@@ -321,7 +321,7 @@ def infeasible_grasp(rng: np.random.Generator, k: int, name: str, kind: str) -> 
     return GraspProblem(tuple(contacts), wrench, None, name)
 
 
-def _infeasible_kind(rng: np.random.Generator, k: int, i: int) -> str:
+def _infeasible_kind(k: int, i: int) -> str:
     kinds = INFEASIBLE_KINDS if k == 2 else INFEASIBLE_KINDS[:3]
     return kinds[i % len(kinds)]
 
@@ -447,5 +447,5 @@ def generate(set_name: str, count: int | None = None, seed: int = 0,
         elif set_name == "singular":
             out.append(singular_grasp(rng, k, name))
         else:
-            out.append(infeasible_grasp(rng, k, name, _infeasible_kind(rng, k, i)))
+            out.append(infeasible_grasp(rng, k, name, _infeasible_kind(k, i)))
     return out
