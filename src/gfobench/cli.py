@@ -10,6 +10,8 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from threadpoolctl import threadpool_limits
+
 from gfobench.errors import GfobenchError
 
 
@@ -42,7 +44,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args) or 0)
+        # small dense problems: threaded BLAS only adds contention (and noise to timings)
+        with threadpool_limits(limits=1):
+            return int(args.func(args) or 0)
     except (GfobenchError, OSError) as exc:
         msg = str(exc).replace("\n", " ")
         print(f"gfobench {args.command}: error: {msg}", file=sys.stderr)
