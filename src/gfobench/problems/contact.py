@@ -51,7 +51,10 @@ def _not_numbers(value: object) -> bool:
                                                     for e in value)
 
 
-def _vector3(value: object, where: str, field: str) -> np.ndarray:
+LIMIT = 1e9  # largest magnitude accepted for a position, mu or mu_torsion (and its inverse)
+
+
+def _vector3(value: object, where: str, field: str, limit: float | None = None) -> np.ndarray:
     if _not_numbers(value):
         raise InvalidProblem(f"{where}: {field} must be 3 numbers, got {value!r}")
     try:
@@ -62,6 +65,8 @@ def _vector3(value: object, where: str, field: str) -> np.ndarray:
         raise InvalidProblem(f"{where}: {field} must be 3 numbers, got {value!r}")
     if not np.all(np.isfinite(v)):
         raise InvalidProblem(f"{where}: {field} has a non-finite number: {v.tolist()}")
+    if limit is not None and np.abs(v).max() > limit:
+        raise InvalidProblem(f"{where}: {field} is out of range (|value| > {limit:g})")
     return v
 
 
@@ -76,6 +81,8 @@ def _positive(value: object, where: str, field: str) -> float:
         raise InvalidProblem(f"{where}: {field} is not finite: {v}")
     if v <= 0:
         raise InvalidProblem(f"{where}: {field} must be > 0, got {v}")
+    if not 1 / LIMIT <= v <= LIMIT:
+        raise InvalidProblem(f"{where}: {field} is out of range ({1 / LIMIT:g} to {LIMIT:g})")
     return v
 
 
@@ -151,7 +158,7 @@ class Contact:
         """Validate raw values; every error names the contact ``index`` and the field."""
         where = f"contact {index}" if index is not None else "contact"
         m = parse_model(model, where)
-        p = _vector3(position, where, "position")
+        p = _vector3(position, where, "position", LIMIT)
         n, norm = _unit(_vector3(normal, where, "normal"))
         if norm < 1e-12:
             raise InvalidProblem(f"{where}: normal is zero")
