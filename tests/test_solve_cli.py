@@ -68,7 +68,7 @@ def test_solve_infeasible_grasp_exits_1_with_status(tmp_path, capsys):
                                "mu": 0.5}], "wrench": [0] * 6}), "mu_torsion"),
     (json.dumps({"contacts": [{"position": [1e300, 0, 0], "normal": [0, 0, 1]}],
                  "wrench": [0] * 6}), "position"),  # would overflow G (and hang an SVD)
-    (json.dumps({"contacts": [{"position": [0, 0, 0], "normal": [0, 0, 1]}],
+    (json.dumps({"contacts": [{"position": [0, 0, 0], "normal": [0, 0, 1], "mu": 0.5}],
                  "wrench": [1e200, 0, 0, 0, 0, 0]}), "wrench"),
 ])
 def test_solve_bad_file_exits_2_with_one_line(tmp_path, capsys, text, needle):
