@@ -44,7 +44,7 @@ class RunConfig:
     sets: tuple[str, ...] = ALL_SETS
     algorithms: tuple[str, ...] = ()  # empty: every algorithm whose module imports
     fingers: tuple[int, ...] = (2, 3, 4, 5, 6)
-    count: int = 3  # problems per set and number of fingers
+    count: int = 4  # problems per set and number of fingers
     repeat: int = 5
     settings: tuple[str, ...] = DEFAULT_SETTINGS
     seed: int = 0
@@ -52,7 +52,7 @@ class RunConfig:
     rerun: bool = False
     warmup: int = 1
     #: trajectory experiment: wall-clock budget per algorithm pass (sets its control rate)
-    trajectory_budget_s: float = 10.0
+    trajectory_budget_s: float = 12.0
     time_limit_cap: float | None = None  # caps every setting's time limit (--quick)
     quick: bool = False
 

@@ -22,7 +22,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--algorithms", nargs="+", metavar="NAME",
                    help="algorithms (default: every available one; see gfobench list)")
     p.add_argument("--fingers", default="2-6", help="numbers of fingers: 2-6 or 3,4 (default 2-6)")
-    p.add_argument("--count", type=int, help="problems per set and number of fingers (default 3)")
+    p.add_argument("--count", type=int, help="problems per set and number of fingers (default 4)")
     p.add_argument("--repeat", type=int, help="timed repetitions per solve (default 5)")
     p.add_argument("--settings", nargs="+", metavar="NAME",
                    help="tolerance settings: low mid high (default: all three)")
@@ -33,7 +33,7 @@ def add_parser(subparsers) -> None:
                         "short trajectory passes): under a minute")
     p.add_argument("--rerun", action="store_true", help="measure again rows already stored")
     p.add_argument("--trajectory-budget", type=float, metavar="SECONDS",
-                   help="wall time per algorithm along the trajectory (default 10, quick 0.5)")
+                   help="wall time per algorithm along the trajectory (default 12, quick 0.5)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=handle)
 
