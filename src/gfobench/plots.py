@@ -38,6 +38,10 @@ def _style(i: int, dashed: bool = False) -> dict:
     return {"color": _PALETTE[i % len(_PALETTE)], "linestyle": "--" if dashed else "-"}
 
 
+def _outside_legend(ax) -> None:
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+
+
 def convergence_forces(conv: pd.DataFrame, path: Path) -> bool:
     """Paper Figs. 7-8(a): every finger's force components per Newton iteration."""
     if conv.empty:
@@ -117,7 +121,7 @@ def time_vs_fingers(res: pd.DataFrame, path: Path, algorithms: Sequence[str]) ->
     """Median solve time per number of fingers, p5-p95 band, log scale."""
     if res.empty:
         return False
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(8.2, 4.2))
     for i, a in enumerate(algorithms):
         d = res[res["algorithm"] == a]
         if d.empty:
@@ -129,12 +133,12 @@ def time_vs_fingers(res: pd.DataFrame, path: Path, algorithms: Sequence[str]) ->
         hi = g.quantile(0.95).reindex(ks).to_numpy() * 1e3
         st = _style(i)
         ax.plot(ks, med, marker="o", ms=3, label=a, **st)
-        ax.fill_between(ks, lo, hi, color=st["color"], alpha=0.12, lw=0)
+        ax.fill_between(ks, lo, hi, color=st["color"], alpha=0.08, lw=0)
     ax.set_yscale("log")
     ax.set_xlabel("number of fingers")
     ax.set_ylabel("time per solve [ms]")
     ax.set_xticks(sorted(res["fingers"].unique()))
-    ax.legend(fontsize=7, ncol=2)
+    _outside_legend(ax)
     ax.set_title("Solve time against the number of fingers (median, p5-p95)")
     return _save(fig, path)
 
@@ -149,7 +153,7 @@ def profile(costs: np.ndarray, algorithms: Sequence[str], path: Path,
         return False
     finite = prof.ratios[np.isfinite(prof.ratios)]
     tau_max = max(2.0, float(finite.max()) * 1.5) if finite.size else 10.0
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(8.2, 4.2))
     for i, a in enumerate(algorithms):
         taus, rhos = prof.steps(a)
         taus = np.append(taus, tau_max)
@@ -160,7 +164,7 @@ def profile(costs: np.ndarray, algorithms: Sequence[str], path: Path,
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel(r"$\tau$ (time relative to the fastest verified solver)")
     ax.set_ylabel(r"$\rho_s(\tau)$: share of problems")
-    ax.legend(fontsize=7, ncol=2, loc="lower right")
+    _outside_legend(ax)
     ax.set_title(f"Performance profile over {prof.ratios.shape[0]} problems")
     return _save(fig, path)
 
@@ -170,7 +174,7 @@ def trajectory_latency(traj: pd.DataFrame, path: Path, algorithms: Sequence[str]
     """Empirical distribution of the per-step latency (incl. kinematics), log scale."""
     if traj.empty:
         return False
-    fig, ax = plt.subplots(figsize=(7, 4.2))
+    fig, ax = plt.subplots(figsize=(8.2, 4.2))
     for i, a in enumerate(algorithms):
         d = np.sort(traj.loc[traj["algorithm"] == a, "latency_s"].to_numpy()) * 1e3
         if d.size == 0:
@@ -183,7 +187,7 @@ def trajectory_latency(traj: pd.DataFrame, path: Path, algorithms: Sequence[str]
     ax.set_xscale("log")
     ax.set_xlabel("latency per control step incl. kinematics [ms]")
     ax.set_ylabel("share of steps")
-    ax.legend(fontsize=7, ncol=2, loc="lower right")
+    _outside_legend(ax)
     ax.set_title("Per-step latency along the trajectory (empirical CDF)")
     return _save(fig, path)
 

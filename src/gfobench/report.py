@@ -58,8 +58,8 @@ COLUMN_DOC = {
     "objective": "phi(x) = e0^T x - log det Q(x) of the returned forces (inf outside the "
                  "open cones)",
     "gap": "phi(x) - phi*, phi* from gfobench.verify.reference_optimum (Clarabel at tight "
-           "tolerances polished by Newton steps), computed once per problem; NaN on "
-           "infeasible grasps",
+           "tolerances polished by Newton steps), computed once per problem; inf outside the "
+           "open cones; NaN on infeasible grasps and for results without forces",
     "balance_residual": "||G x - f_o|| / max(1, ||f_o||)",
     "cone_margin": "lambda_min(Q(x)) (> 0: strictly inside every friction cone)",
     "seed": "base seed of the problem generators",

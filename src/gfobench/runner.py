@@ -211,7 +211,7 @@ def checked(problem: GraspProblem, result, reference, setting: Setting, *,
     except Exception as exc:
         result.message = f"verification raised {type(exc).__name__}: {exc}; {result.message}"
         return "failed", False, math.nan, math.inf, -math.inf
-    gap = v.gap if reference is not None else math.nan
+    gap = v.gap if reference is not None and result.x is not None else math.nan
     return v.status, bool(v.verified), gap, v.balance_residual, v.cone_margin
 
 

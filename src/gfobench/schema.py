@@ -156,7 +156,7 @@ RESULTS = Schema(
         ("setup_s", "float64"),  # off-line part (0 when reused from the cache)
         ("solve_s", "float64"),  # on-line part
         ("objective", "float64"),  # phi(x) = e0^T x - log det Q(x); inf outside the cone
-        ("gap", "float64"),  # phi(x) - phi*; nan without a reference
+        ("gap", "float64"),  # phi(x) - phi*; nan without a reference or without x
         ("balance_residual", "float64"),  # ||G x - f_o|| / ||f_o||
         ("cone_margin", "float64"),  # lambda_min(Q(x))
         ("seed", "int64"),  # base seed of the problem set
@@ -181,7 +181,7 @@ TRAJECTORY = Schema(
         ("verified", "bool"),
         ("iterations", "int64"),
         ("objective", "float64"),
-        ("gap", "float64"),  # nan where no reference was computed
+        ("gap", "float64"),  # nan where no reference was computed or without x
         ("warm", "bool"),  # started from the previous step's forces
         ("normal_forces", "list"),  # x_n of every finger [N]
         ("x", "list"),  # the forces x (empty without a result): the next step's warm start
