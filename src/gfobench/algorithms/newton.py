@@ -20,6 +20,24 @@ from gfobench.problems.grasp import BlockLMI
 ALPHA, BETA = 0.01, 0.5  # backtracking (Boyd & Vandenberghe, Alg. 9.2)
 
 
+def newton_step(value, f: float, lam2: float) -> tuple[float | None, float]:
+    """Step length along a Newton direction with decrement^2 ``lam2``: the full step if it
+    decreases enough, else the damped step 1 / (1 + lambda) that self-concordance
+    guarantees (Boyd & Vandenberghe 9.6.3), then backtracking if round-off defeats it.
+    ``value(s)`` is the objective at step s (inf outside the domain).  (None, f) if no
+    step decreases the objective."""
+    fn = value(1.0)
+    if fn <= f - ALPHA * lam2:
+        return 1.0, fn
+    s = 1.0 / (1.0 + math.sqrt(lam2))
+    while s >= 1e-14:
+        fn = value(s)
+        if fn <= f - ALPHA * s * lam2:
+            return s, fn
+        s *= BETA
+    return None, f
+
+
 @dataclass
 class NewtonOutput:
     status: str  # optimal | max_iter | time_limit | failed | infeasible
@@ -75,17 +93,13 @@ def maxdet_newton(
         if deadline.passed():
             return NewtonOutput("time_limit", y, x, k, f, "time limit reached", iterates)
         dx = V @ dy
-        s = 1.0
-        while True:
-            xn = x + s * dx
-            fn = float(w @ xn) - logdet(lmi, xn)
-            if fn <= f - ALPHA * s * lam2:
-                break
-            s *= BETA
-            if s < 1e-14:
-                # at the limit of float precision the decrement is ~0: accept the point
-                status = "optimal" if lam2 < 1e-10 * max(1.0, abs(f)) else "failed"
-                return NewtonOutput(status, y, x, k, f, "line search stalled", iterates)
+        s, fn = newton_step(lambda a, x=x, dx=dx: float(w @ (x + a * dx)) - logdet(lmi, x + a * dx),
+                            f, lam2)
+        if s is None:
+            # at the limit of float precision the decrement is ~0: accept the point
+            status = "optimal" if lam2 < 1e-10 * max(1.0, abs(f)) else "failed"
+            return NewtonOutput(status, y, x, k, f, "line search stalled", iterates)
+        xn = x + s * dx
         y = y + s * dy
         x, f = xn, fn
         if record:
@@ -133,44 +147,48 @@ def htl_phase1(
     tau = -ex[l0]  # tr(F^-1): the start is then on the central path's t-gradient condition
     path = [(y.copy(), t)]
 
-    def merit(xv: np.ndarray, tv: float) -> float:
-        return tau * tv - logdet(lmi, xv, shift=tv)
+    def neg_logdet(a: float, dx: np.ndarray, dt: float) -> float:
+        return -logdet(lmi, x + a * dx, shift=t + a * dt)  # noqa: B023 (x, t: the current point)
 
+    ld = logdet(lmi, x, shift=t)
     it = 0
     while it < max_iter:
         if deadline.passed():
             return Phase1Output("time_limit", y, t, it, "time limit reached", path)
         g, H, ex = logdet_derivs(lmi, x, shift=t)
-        gz = np.append(V.T @ g, tau + ex[l0])
         Hz = np.empty((m + 1, m + 1))
         Hz[:m, :m] = V.T @ H @ V
         Hz[:m, m] = Hz[m, :m] = V.T @ ex[:l0]
         Hz[m, m] = ex[l0 + 1]
-        try:
-            dz = -np.linalg.solve(Hz, gz)
-        except np.linalg.LinAlgError:
-            return Phase1Output("failed", y, t, it, "singular phase-I Newton system", path)
-        lam2 = float(-gz @ dz)
-        if not lam2 >= 0:
-            return Phase1Output("failed", y, t, it, "phase-I Hessian not positive definite", path)
-        if lam2 / 2 <= 1e-6:  # centred: certify, then move along the central path
-            if t - l0 / tau >= 0 or (l0 / tau < 1e-10 * scale and t > -1e-10 * scale):
-                return Phase1Output("infeasible", y, t, it,
-                                    f"phase I optimum t* >= {t - l0 / tau:.3e} >= 0", path)
-            tau *= mu
-            continue
-        dx, dt = V @ dz[:m], float(dz[m])
-        f = merit(x, t)
-        s = 1.0
-        while True:
-            fn = merit(x + s * dx, t + s * dt)
-            if fn <= f - ALPHA * s * lam2:
+        gy = V.T @ g
+        while True:  # the derivatives do not depend on tau: raise it without new ones
+            gz = np.append(gy, tau + ex[l0])
+            try:
+                dz = -np.linalg.solve(Hz, gz)
+            except np.linalg.LinAlgError:
+                return Phase1Output("failed", y, t, it, "singular phase-I Newton system", path)
+            lam2 = float(-gz @ dz)
+            if not lam2 >= 0:
+                return Phase1Output("failed", y, t, it, "phase-I Hessian not positive definite",
+                                    path)
+            if lam2 / 2 > 0.05:  # far from the central path: a Newton step first
                 break
-            s *= BETA
-            if s < 1e-14:
-                return Phase1Output("failed", y, t, it, "phase-I line search stalled", path)
+            gap = l0 / tau  # t* >= t - gap on the central path
+            if t - gap >= 0 or (gap < 1e-10 * scale and t > -1e-10 * scale):
+                if lam2 / 2 <= 1e-9:  # centred accurately enough to certify
+                    return Phase1Output("infeasible", y, t, it,
+                                        f"phase I optimum t* >= {t - gap:.3e} >= 0", path)
+                break
+            tau *= mu
+        dx, dt = V @ dz[:m], float(dz[m])
+        s, fn = newton_step(
+            lambda a, dx=dx, dt=dt, tau=tau, t=t: tau * (t + a * dt) + neg_logdet(a, dx, dt),
+            tau * t - ld, lam2)
+        if s is None:
+            return Phase1Output("failed", y, t, it, "phase-I line search stalled", path)
         y = y + s * dz[:m]
         x, t = x + s * dx, t + s * dt
+        ld = tau * t - fn
         it += 1
         path.append((y.copy(), t))
         if t < 0:
