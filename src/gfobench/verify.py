@@ -69,7 +69,7 @@ class Verification:
     balance_residual: float  # ||G x - f_o|| / max(1, ||f_o||); inf without x
     cone_margin: float  # lambda_min(Q(x)); -inf without x
     soc_margin: float  # smallest x_n - ||x_t||_s over the contacts
-    gap: float  # phi(x) - phi*; inf outside the open cone or without a reference
+    gap: float  # phi(x') - phi*, x' = x moved onto G x = f_o; inf outside the open cone
     verified: bool
     status: str  # the result's status, or "wrong"
 
@@ -106,7 +106,10 @@ def verify(
                         / max(1.0, np.linalg.norm(problem.wrench)))
         cone = problem.min_eig(x)
         soc = float(problem.soc_slack(x).min())
-        phi = problem.objective(x)
+        # the gap of x moved onto G x = f_o: a point that violates the balance by ~1e-8 (a
+        # conic solver's tolerance) must not look better than the optimum
+        x_bal = x + np.linalg.lstsq(problem.G, problem.wrench - problem.G @ x, rcond=None)[0]
+        phi = problem.objective(x_bal)
         gap = phi - reference.phi if reference is not None and math.isfinite(phi) else math.inf
         scale = max(1.0, float(np.max(np.abs(x[problem.normal_index]))))
         inside = cone > 0 and math.isfinite(phi) if strict else cone >= -CONE_TOL * scale
