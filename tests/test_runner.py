@@ -386,3 +386,12 @@ def test_list_names_algorithms_sets_and_settings(capsys):
     out = capsys.readouterr().out
     for word in ("liu-li", "bhm-liqin", "trajectory", "infeasible", "low", "mid", "high"):
         assert word in out
+
+
+def test_normalized_sgm_among_a_subset_uses_its_best():
+    from gfobench.metrics import normalized_sgm
+
+    groups = {"fast-baseline": [1.0, 1.0], "maxdet-a": [2.0, 2.0], "maxdet-b": [4.0, 4.0]}
+    out = normalized_sgm(groups, 0.0, among=["maxdet-a", "maxdet-b"])
+    assert out == {"fast-baseline": 0.5, "maxdet-a": 1.0, "maxdet-b": 2.0}
+    assert normalized_sgm(groups, 0.0)["fast-baseline"] == 1.0

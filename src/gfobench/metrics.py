@@ -39,12 +39,15 @@ def shifted_geometric_mean(values: Sequence[float] | np.ndarray, shift: float) -
     return float(np.exp(np.mean(np.log(v + shift))) - shift)
 
 
-def normalized_sgm(groups: Mapping[str, Sequence[float]], shift: float) -> dict[str, float]:
-    """The shifted geometric mean of each group divided by the smallest one (best = 1)."""
+def normalized_sgm(groups: Mapping[str, Sequence[float]], shift: float,
+                   among: Sequence[str] | None = None) -> dict[str, float]:
+    """The shifted geometric mean of each group divided by the smallest one (best = 1);
+    with ``among``, by the smallest of those groups only (when any of them is present)."""
     if not groups:
         raise ValueError("groups must not be empty")
     sgm = {k: shifted_geometric_mean(v, shift) for k, v in groups.items()}
-    best = min(sgm.values())
+    pool = [sgm[k] for k in (among or ()) if k in sgm] or list(sgm.values())
+    best = min(pool)
     if best <= 0:
         raise ValueError("the best shifted geometric mean is 0: use a positive shift")
     return {k: s / best for k, s in sgm.items()}

@@ -282,6 +282,8 @@ def finger_tables(data: Stored) -> str:
         return ""
     algs = data.algorithms()
     sinfo = data.settings_info()
+    info = data.algorithm_info()
+    maxdet = [a for a in algs if info.get(a, {}).get("maxdet", True)]
     parts = [
         "## Per number of fingers",
         "",
@@ -289,7 +291,10 @@ def finger_tables(data: Stored) -> str:
         "and number of fingers.  Success: share of solves verified optimal.  SGM: shifted "
         f"geometric mean of the per-problem median time (shift {SGM_SHIFT_S * 1e3:g} ms; a "
         "problem the algorithm did not solve counts as the setting's time limit), divided "
-        "by the best algorithm's (1 = fastest).  Times over every solve.",
+        "by the best max-det algorithm's (1 = the fastest of those that minimize the same "
+        "objective phi; the baselines that solve another problem are set against it too, "
+        "so a value < 1 means faster than the best max-det algorithm).  Times over every "
+        "solve.",
     ]
     for setting in sorted(res["settings"].unique(),
                           key=lambda s: list(sinfo).index(s) if s in sinfo else 99):
@@ -298,7 +303,7 @@ def finger_tables(data: Stored) -> str:
         for k in sorted(ds["fingers"].unique()):
             d = ds[ds["fingers"] == k]
             medians = _problem_medians(d, tl)
-            sgm = normalized_sgm(medians, SGM_SHIFT_S) if medians else {}
+            sgm = normalized_sgm(medians, SGM_SHIFT_S, among=maxdet) if medians else {}
             rows = []
             for a in algs:
                 g = d[d["algorithm"] == a]
