@@ -195,8 +195,8 @@ def trajectory_latency(traj: pd.DataFrame, path: Path, algorithms: Sequence[str]
 def trajectory_forces(traj: pd.DataFrame, path: Path, algorithms: Sequence[str],
                       baselines: Sequence[str] = ()) -> bool:
     """Paper Figs. 9-11(a): every finger's optimal normal force along the trajectory, for
-    the max-det ``algorithms`` (solid) and the ``baselines`` (dashed; the y range follows
-    the max-det forces)."""
+    the max-det ``algorithms`` (solid) and the ``baselines`` (dashed; the top of the y range
+    follows the max-det forces)."""
     if traj.empty:
         return False
     k = len(traj["normal_forces"].iloc[0])
@@ -208,8 +208,10 @@ def trajectory_forces(traj: pd.DataFrame, path: Path, algorithms: Sequence[str],
         if d.empty:
             continue
         F = np.vstack(d["normal_forces"].to_numpy())
-        if a in algorithms and np.isfinite(F).any():
-            lo, hi = min(lo, np.nanmin(F)), max(hi, np.nanmax(F))
+        if np.isfinite(F).any():  # baselines push less (their optimum is on the cone)
+            lo = min(lo, np.nanmin(F))
+            if a in algorithms:
+                hi = max(hi, np.nanmax(F))
         for f in range(k):
             axes[f].plot(d["t"], F[:, f], lw=1.0, label=a,
                          **_style(i, dashed=a not in algorithms))

@@ -44,7 +44,7 @@ class RunConfig:
     sets: tuple[str, ...] = ALL_SETS
     algorithms: tuple[str, ...] = ()  # empty: every algorithm whose module imports
     fingers: tuple[int, ...] = (2, 3, 4, 5, 6)
-    count: int = 4  # problems per set and number of fingers
+    count: int = 10  # problems per set and number of fingers
     repeat: int = 5
     settings: tuple[str, ...] = DEFAULT_SETTINGS
     seed: int = 0
