@@ -11,11 +11,13 @@ A solve that fails or raises is a row with its status; the run goes on.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 import warnings
 from collections import Counter
 from collections.abc import Callable, Sequence
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -186,14 +188,28 @@ def ensure_reference(case: Case) -> None:
 
 
 # -- one measurement ------------------------------------------------------------------
+@contextmanager
+def gc_paused():
+    """The cyclic garbage collector off while a step is timed (as ``timeit`` does): a full
+    collection of the run's growing heap costs ~150 ms and would land on a random step."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
 def measure(solver, problem: GraspProblem, setting: Setting, *, start=None):
     """One timed solve; an exception (which the harness should already catch) becomes a
     ``failed`` SolveResult."""
     from gfobench.algorithms.base import SolveResult
 
     try:
-        return solver.solve(problem, start=start, tol=setting.tol, max_iter=setting.max_iter,
-                            time_limit=setting.time_limit)
+        with gc_paused():
+            return solver.solve(problem, start=start, tol=setting.tol,
+                                max_iter=setting.max_iter, time_limit=setting.time_limit)
     except Exception as exc:
         return SolveResult(solver.name, "failed", None, message=f"{type(exc).__name__}: {exc}")
 

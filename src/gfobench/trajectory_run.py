@@ -203,7 +203,7 @@ def _reference(plan: TrajectoryPlan, problem, step: int):
 def run_pass(plan: TrajectoryPlan, p: Pass, solver,
              progress: Callable[[str, int], None] | None = None) -> int:
     """Run one algorithm along the trajectory; rows go to the plan's table."""
-    from gfobench.runner import measure
+    from gfobench.runner import gc_paused, measure
 
     s, traj = plan.setting, plan.traj
     rate = plan.full_rate_hz / p.stride
@@ -215,10 +215,11 @@ def run_pass(plan: TrajectoryPlan, p: Pass, solver,
     for step in plan.steps(p)[p.resume_at:]:
         if time.perf_counter() - t_pass > PASS_CAP * plan.budget_s:
             break  # the probe was far off: keep the run's time bounded; resumable
-        t0 = time.perf_counter()
-        problem = traj.problem(step)
-        kin = time.perf_counter() - t0
-        res = measure(solver, problem, s, start=x_prev)
+        with gc_paused():  # kinematics and solve: one control step, timed as a whole
+            t0 = time.perf_counter()
+            problem = traj.problem(step)
+            kin = time.perf_counter() - t0
+            res = measure(solver, problem, s, start=x_prev)
         status, verified, gap, _, _ = _verify(plan, problem, res, step,
                                               reference=step % plan.reference_stride == 0)
         normals = (res.x[problem.normal_index] if res.x is not None
