@@ -199,7 +199,9 @@ def _git_commit() -> str | None:
         try:
             sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=where, capture_output=True,
                                  text=True, timeout=5, check=True).stdout.strip()
-            dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+            # results/ is the run's own output: regenerating it does not make the code dirty
+            dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no",
+                                    "--", ".", ":(exclude)results"],
                                    cwd=where, capture_output=True, text=True, timeout=5,
                                    check=True).stdout.strip()
         except (OSError, subprocess.SubprocessError):
