@@ -18,17 +18,8 @@ from gfobench.problems.generators import generate
 from gfobench.problems.grasp import is_singular, reduced_full
 from gfobench.problems.paper import example1, example1_paper_V, experiment
 from gfobench.problems.problem import GraspProblem
+from paper_numbers import G_PRINTED, S3
 
-S3 = np.sqrt(3.0)
-# Example 1, exactly as printed (sqrt(3)/2, 1/2, 1/10, 1/20)
-G_PRINTED = np.array([
-    [0, S3 / 2, 1 / 2, 0, 0, -1, 0, -S3 / 2, 1 / 2],
-    [0, -1 / 2, S3 / 2, 0, 1, 0, 0, -1 / 2, -S3 / 2],
-    [1, 0, 0, 1, 0, 0, 1, 0, 0],
-    [-S3 / 20, 0, 0, 0, 0, 0, S3 / 20, 0, 0],
-    [1 / 20, 0, 0, -1 / 10, 0, 0, 1 / 20, 0, 0],
-    [0, 1 / 10, 0, 0, 1 / 10, 0, 0, 1 / 10, 0],
-])
 a = S3 / 20  # the printed 0.0866
 D0 = np.array([[0.075, 0, 0], [0, 0.075, a], [0, a, 0.075]])
 D1 = np.array([[0.075, 0, 0], [0, 0.075, -a], [0, -a, 0.075]])

@@ -15,16 +15,7 @@ from gfobench.errors import InvalidProblem
 from gfobench.problems.generators import generate
 from gfobench.problems.io import save_problems
 from gfobench.problems.problem import GraspProblem
-
-S3 = np.sqrt(3.0)
-G_PRINTED = np.array([
-    [0, S3 / 2, 1 / 2, 0, 0, -1, 0, -S3 / 2, 1 / 2],
-    [0, -1 / 2, S3 / 2, 0, 1, 0, 0, -1 / 2, -S3 / 2],
-    [1, 0, 0, 1, 0, 0, 1, 0, 0],
-    [-S3 / 20, 0, 0, 0, 0, 0, S3 / 20, 0, 0],
-    [1 / 20, 0, 0, -1 / 10, 0, 0, 1 / 20, 0, 0],
-    [0, 1 / 10, 0, 0, 1 / 10, 0, 0, 1 / 10, 0],
-])
+from paper_numbers import G_PRINTED
 
 # Example 1 as a user would write it: psi(0, v) = (R cos v, -R sin v, 0), t1 = z
 EXAMPLE1 = """{
