@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -18,7 +18,6 @@ from gfobench.problems.grasp import (
     grasp_map,
     is_singular,
     reduce,
-    reduced_basis,
     soc_slack,
 )
 
@@ -111,9 +110,6 @@ class GraspProblem:
             d["e0"] = self.e0.tolist()
         return d
 
-    def with_wrench(self, wrench: Iterable[float]) -> GraspProblem:
-        return GraspProblem(self.contacts, np.asarray(wrench, float), self.e0, self.name)
-
     # -- derived grasp data (computed once) -------------------------------------------
     @cached_property
     def models(self) -> tuple[ContactModel, ...]:
@@ -196,11 +192,6 @@ class GraspProblem:
     def e(self) -> np.ndarray:
         """e = V^T e0 (the y-form weights of eq. (15))."""
         return self.V.T @ self.weights
-
-    @cached_property
-    def Gt(self) -> list[np.ndarray]:
-        """G~0..G~m per block group, each (k_s, m + 1, s, s)."""
-        return reduced_basis(self.lmi, self.x0, self.V)
 
     @cached_property
     def singular(self) -> bool:
