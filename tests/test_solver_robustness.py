@@ -1,0 +1,39 @@
+"""Any well-formed grasp, however degenerate, gets a status and never an exception; and a
+claimed optimum always passes the independent verification."""
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from gfobench import algorithms
+from gfobench.algorithms.base import STATUSES
+from gfobench.problems.contact import Contact
+from gfobench.problems.problem import GraspProblem
+from gfobench.verify import reference_optimum, verify
+
+unit = st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(
+    lambda v: np.linalg.norm(v) > 0.1)
+contact = st.builds(
+    lambda p, n, m, mu, mut: Contact.create(p, n, m, mu, mut if m == "SFCE" else None),
+    st.lists(st.floats(-0.2, 0.2), min_size=3, max_size=3), unit,
+    st.sampled_from(["FPC", "PCWF", "SFCE"]), st.floats(0.1, 1.5), st.floats(0.002, 0.05))
+grasp = st.builds(lambda cs, w: GraspProblem(tuple(cs), w),
+                  st.lists(contact, min_size=1, max_size=5),
+                  st.lists(st.floats(-20, 20), min_size=6, max_size=6))
+
+ALGORITHMS = ["liu-li", "htl", "bhm-liqin", "socp-clarabel", "qp-proxsuite"]
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(grasp)
+def test_every_grasp_gets_a_status_and_claims_are_verified(problem):
+    ref = reference_optimum(problem)
+    for name in ALGORITHMS:
+        r = algorithms.get(name).solve(problem, time_limit=2.0)
+        assert r.status in STATUSES, (name, r.status, r.message)
+        assert not math.isnan(r.objective)
+        if r.status in ("optimal", "infeasible"):
+            v = verify(problem, r, ref, tol=1e-9)
+            assert v.status != "wrong", (name, r.status, r.message, v)
