@@ -46,8 +46,12 @@ def reference_optimum(problem: GraspProblem) -> Reference | None:
 
     if not problem.balance_feasible:  # G x = f_o has no solution: closed form (lstsq)
         return None
+    if problem.V.shape[1] == 0:  # no internal forces: x0 is the only balanced force
+        x0 = problem.x0
+        return Reference(problem.objective(x0), x0, "unique") if problem.min_eig(x0) > 0 \
+            else None
     for name, tol in (("cvxpy-clarabel", 1e-10), ("cvxpy-clarabel", 1e-8), ("cvxpy-scs", 1e-7)):
-        res = algorithms.get(name).solve(problem, tol=tol)
+        res = algorithms.get(name).solve(problem, tol=tol, time_limit=20.0)
         if res.status == "infeasible":
             return None
         if res.x is not None and math.isfinite(res.objective):
