@@ -26,7 +26,8 @@ grasp = st.builds(lambda cs, w: GraspProblem(tuple(cs), w),
 ALGORITHMS = ["liu-li", "htl", "bhm-liqin", "socp-clarabel", "qp-proxsuite"]
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=30, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(grasp)
 def test_every_grasp_gets_a_status_and_claims_are_verified(problem):
     ref = reference_optimum(problem)

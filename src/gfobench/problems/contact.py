@@ -52,6 +52,15 @@ def _not_numbers(value: object) -> bool:
 
 
 LIMIT = 1e9  # largest magnitude accepted for a position, mu or mu_torsion (and its inverse)
+TINY = 1e-100  # smaller magnitudes are read as 0: they only make the arithmetic subnormal
+
+
+def flush_tiny(v: np.ndarray) -> np.ndarray:
+    """``v`` with entries below TINY in magnitude set to 0 (subnormal arithmetic is ~100x
+    slower, and such numbers mean 0 in any physical unit)."""
+    v = np.array(v, dtype=float)
+    v[np.abs(v) < TINY] = 0.0
+    return v
 
 
 def _vector3(value: object, where: str, field: str, limit: float | None = None) -> np.ndarray:
@@ -67,7 +76,7 @@ def _vector3(value: object, where: str, field: str, limit: float | None = None) 
         raise InvalidProblem(f"{where}: {field} has a non-finite number: {v.tolist()}")
     if limit is not None and np.abs(v).max() > limit:
         raise InvalidProblem(f"{where}: {field} is out of range (|value| > {limit:g})")
-    return v
+    return flush_tiny(v)
 
 
 def _positive(value: object, where: str, field: str) -> float:

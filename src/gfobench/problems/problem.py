@@ -10,7 +10,7 @@ from functools import cached_property
 import numpy as np
 
 from gfobench.errors import InvalidProblem
-from gfobench.problems.contact import LIMIT, Contact, ContactModel, contact_frames
+from gfobench.problems.contact import LIMIT, Contact, ContactModel, contact_frames, flush_tiny
 from gfobench.problems.grasp import (
     BlockLMI,
     Reduction,
@@ -39,7 +39,7 @@ def _numbers(value: object, length: int | None, field: str) -> np.ndarray:
         raise InvalidProblem(f"{field} has a non-finite number: {v.tolist()}")
     if v.size and np.abs(v).max() > LIMIT:
         raise InvalidProblem(f"{field} is out of range (|value| > {LIMIT:g})")
-    return v
+    return flush_tiny(v)
 
 
 @dataclass(frozen=True, eq=False)
