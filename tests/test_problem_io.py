@@ -350,3 +350,11 @@ def test_a_bad_problem_in_a_set_is_named(tmp_path):
     msg = assert_one_line(info.value)
     assert "problem 1 (broken): contact 2: normal is zero" in msg
     assert str(tmp_path) in msg
+
+
+def test_subnormal_scale_numbers_are_read_as_zero():
+    from gfobench.problems.problem import GraspProblem
+
+    p = GraspProblem.from_dict({"contacts": [{"position": [0.1, 1e-210, 0], "normal": [0, 0, 1],
+                                              "mu": 0.5}], "wrench": [0, 0, 1e-300, 0, 0, 1.0]})
+    assert p.contacts[0].position[1] == 0.0 and p.wrench[2] == 0.0 and p.wrench[5] == 1.0
