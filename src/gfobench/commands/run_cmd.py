@@ -22,7 +22,7 @@ def add_parser(subparsers) -> None:
     p.add_argument("--algorithms", nargs="+", metavar="NAME",
                    help="algorithms (default: every available one; see gfobench list)")
     p.add_argument("--fingers", default="2-6", help="numbers of fingers: 2-6 or 3,4 (default 2-6)")
-    p.add_argument("--count", type=int, help="problems per set and number of fingers (default 4)")
+    p.add_argument("--count", type=int, help="problems per set and number of fingers (default 10)")
     p.add_argument("--repeat", type=int, help="timed repetitions per solve (default 5)")
     p.add_argument("--settings", nargs="+", metavar="NAME",
                    help="tolerance settings: low mid high (default: all three)")
