@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
@@ -101,10 +102,23 @@ class Solver(ABC):
     def __init__(self, **options: Any) -> None:
         self.options = options
 
+    #: off-line entries kept per solver instance (random mu makes many contact-model lists)
+    offline_cache_size: ClassVar[int] = 256
+
     def setup(self, problem: GraspProblem) -> Any:
         """Off-line work that depends only on the contact models (cache it by
-        ``problem.model_key``).  Default: nothing."""
+        ``problem.model_key``, e.g. with ``cached_offline``).  Default: nothing."""
         return None
+
+    def cached_offline(self, problem: GraspProblem, build: Callable[[GraspProblem], Any]) -> Any:
+        """``build(problem)`` once per ``problem.model_key``; the oldest entry goes when full."""
+        cache: dict[tuple, Any] = self.__dict__.setdefault("_offline_cache", {})
+        entry = cache.get(problem.model_key)
+        if entry is None:
+            if len(cache) >= self.offline_cache_size:
+                cache.pop(next(iter(cache)))
+            entry = cache[problem.model_key] = build(problem)
+        return entry
 
     @abstractmethod
     def run(

@@ -32,7 +32,7 @@ import math
 import time
 import warnings
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import cvxpy as cp
 import numpy as np
@@ -122,22 +122,18 @@ class _CvxpyMaxdet(Solver):
     maxdet = True
     strict = True
 
-    def __init__(self, **options: Any) -> None:
-        super().__init__(**options)
-        self._cache: dict[tuple, MaxdetModel] = {}
+    offline_cache_size = CACHE_SIZE
 
     def solver_options(self, tol: float, max_iter: int, time_limit: float | None) -> dict:
         raise NotImplementedError
 
     def setup(self, problem: GraspProblem) -> MaxdetModel:
-        model = self._cache.get(problem.model_key)
-        if model is None:
-            model = build_maxdet(problem.lmi)
-            model.assign(problem)  # DPP compilation needs values; run() sets them again
-            model.problem.get_problem_data(self.solver)
-            if len(self._cache) >= CACHE_SIZE:  # random mu makes many keys: keep the newest
-                self._cache.pop(next(iter(self._cache)))
-            self._cache[problem.model_key] = model
+        return self.cached_offline(problem, self.build)
+
+    def build(self, problem: GraspProblem) -> MaxdetModel:
+        model = build_maxdet(problem.lmi)
+        model.assign(problem)  # DPP compilation needs values; run() sets them again
+        model.problem.get_problem_data(self.solver)
         return model
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:

@@ -48,7 +48,7 @@ import proxsuite
 import scipy.sparse as sp
 
 from gfobench.algorithms.base import Deadline, RunOutput, Solver
-from gfobench.algorithms.socp import CACHE_SIZE, BalanceStack
+from gfobench.algorithms.socp import BalanceStack
 from gfobench.errors import GfobenchError
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
@@ -129,15 +129,9 @@ class _PyramidQP(Solver):
     def __init__(self, **options: Any) -> None:
         super().__init__(**options)
         self.facets, self.normal_weight = _options(self.name, options)
-        self._cache: dict[tuple, Any] = {}
 
     def setup(self, problem: GraspProblem) -> Any:
-        off = self._cache.get(problem.model_key)
-        if off is None:
-            if len(self._cache) >= CACHE_SIZE:
-                self._cache.pop(next(iter(self._cache)))
-            off = self._cache[problem.model_key] = self.build(problem)
-        return off
+        return self.cached_offline(problem, self.build)
 
     def build(self, problem: GraspProblem) -> Any:
         raise NotImplementedError

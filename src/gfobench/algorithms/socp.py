@@ -36,8 +36,6 @@ from gfobench.errors import GfobenchError
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
 
-CACHE_SIZE = 256  # structures kept per solver instance (one per contact-model list)
-
 
 class BalanceStack:
     """The CSC pattern of ``[G; C]`` with the 6 x n block G stored dense at the top.
@@ -149,15 +147,9 @@ class SocpClarabel(Solver):
         if not (self.margin >= 0 and math.isfinite(self.margin)):
             raise GfobenchError(f"socp-clarabel: margin must be a finite number >= 0, "
                                 f"got {options.get('margin')!r}")
-        self._cache: dict[tuple, SocpStructure] = {}
 
     def setup(self, problem: GraspProblem) -> SocpStructure:
-        s = self._cache.get(problem.model_key)
-        if s is None:
-            if len(self._cache) >= CACHE_SIZE:
-                self._cache.pop(next(iter(self._cache)))
-            s = self._cache[problem.model_key] = socp_structure(problem)
-        return s
+        return self.cached_offline(problem, socp_structure)
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
         s: SocpStructure = offline
