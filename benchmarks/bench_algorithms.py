@@ -14,9 +14,9 @@ from functools import cache
 import pytest
 
 from gfobench import algorithms
+from gfobench.bench.orchestrate import make_solver
 from gfobench.problems.generators import generate
 from gfobench.problems.paper import example1, experiment
-from gfobench.runner import importable, make_solver
 
 TARGET_S = 0.4
 MIN_ROUNDS = 3
@@ -33,8 +33,6 @@ def grasps() -> dict:
 @pytest.mark.parametrize("grasp", ["example1", "experiment", "six-fingers"])
 @pytest.mark.parametrize("name", algorithms.available())
 def test_solve(benchmark, name, grasp):
-    if not importable(name):
-        pytest.skip(f"{name} is not implemented yet")
     problem = grasps()[grasp]
     problem.prepare()  # grasp data, off the clock
     solver = make_solver(name)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from gfobench import algorithms
-from gfobench.problems.generators import Trajectory
+from gfobench.problems.trajectory import Trajectory
 
 TOL = 1e-6  # the "mid" setting
 SIX = np.array([(0.3 * (-1) ** i, v) for i, v in enumerate(

@@ -8,7 +8,8 @@ import pytest
 import gfobench
 from gfobench.algorithms.base import SolveResult
 from gfobench.problems.paper import example1, experiment
-from gfobench.verify import reference_optimum, verify
+from gfobench.reference import reference_optimum
+from gfobench.verify import verify
 
 
 @pytest.fixture(scope="module")
@@ -18,8 +19,11 @@ def case():
 
 
 def _fake(p, x, status="optimal", algorithm="liu-li"):
+    """A result with the claims of ``algorithm``'s solver."""
+    s = gfobench.algorithms.get(algorithm)
     return SolveResult(algorithm, status, x, objective=p.objective(x) if x is not None
-                       else math.inf)
+                       else math.inf, maxdet=s.maxdet, strict=s.strict,
+                       exact_cones=s.exact_cones, tol=1e-9)
 
 
 def test_reference_is_the_maxdet_optimum_of_example1():
@@ -72,3 +76,17 @@ def test_boundary_point_passes_for_a_non_strict_baseline():
     assert r.status == "optimal" and v.verified and v.status == "optimal"
     assert math.isinf(r.objective) or r.objective > 15.0723
     np.testing.assert_allclose(r.x.reshape(3, 3)[:, 2].sum(), 20.0, rtol=1e-6)  # 3T/mu
+
+
+def test_a_result_is_judged_by_its_own_claims_bhm_inverse_barrier():
+    """bhm with the inverse barrier has its own optimum: verified against it, not phi's."""
+    from gfobench.reference import tr_inv_reference
+
+    p = experiment()
+    r = gfobench.solve(p, "bhm", barrier="inverse", tol=1e-9)
+    assert r.status == "optimal" and not r.maxdet
+    v = verify(p, r, reference_optimum(p), tol=1e-9)
+    assert v.status == "optimal" and v.verified and v.gap > 1e-6  # not the max-det optimum
+    _, own = tr_inv_reference(p)
+    assert verify(p, r, reference_optimum(p), own_reference=own).verified
+    assert not verify(p, r, reference_optimum(p), own_reference=own - 1e-3).verified

@@ -1,22 +1,100 @@
-"""gfobench: grasping-force optimization algorithms and their benchmark."""
+"""gfobench: grasping-force optimization algorithms and their benchmark.
+
+The public API::
+
+    import gfobench
+    result = gfobench.solve(problem, "liu-li")     # a SolveResult; never raises on a grasp
+    check = gfobench.verify(problem, result, gfobench.reference_optimum(problem))
+"""
 
 from __future__ import annotations
 
-from gfobench.errors import GfobenchError, InvalidProblem
+from collections import OrderedDict
+from typing import Any
+
+import numpy as np
+
+from gfobench.algorithms import available
+from gfobench.algorithms import get as get_solver
+from gfobench.algorithms.base import Solver, SolveResult, Status
+from gfobench.errors import (
+    GfobenchError,
+    InvalidOption,
+    InvalidProblem,
+    ReferenceFailed,
+    UnknownAlgorithm,
+)
+from gfobench.problems.contact import Contact, ContactModel
+from gfobench.problems.io import load_problem, load_problems
 from gfobench.problems.problem import GraspProblem
+from gfobench.reference import Reference, reference_optimum
+from gfobench.verify import Verification, verify
+from gfobench.version import __version__
 
-__version__ = "0.1.0"
-
-
-def solve(problem: GraspProblem, algorithm: str = "liu-li", **options):
-    """Solve ``problem`` with ``algorithm``; ``options`` go to ``Solver.solve``
-    (start, tol, max_iter, time_limit) or, if unknown there, to the solver's constructor."""
-    from gfobench import algorithms
-
-    solve_keys = {"start", "tol", "max_iter", "time_limit"}
-    solver = algorithms.get(algorithm, **{k: v for k, v in options.items()
-                                          if k not in solve_keys})
-    return solver.solve(problem, **{k: v for k, v in options.items() if k in solve_keys})
+#: solver instances kept by ``solve`` (their off-line caches survive across calls)
+SOLVER_CACHE_SIZE = 32
+_solvers: OrderedDict[tuple, Solver] = OrderedDict()
 
 
-__all__ = ["GraspProblem", "GfobenchError", "InvalidProblem", "solve", "__version__"]
+def _option_key(options: dict[str, Any]) -> tuple | None:
+    """A hashable key of constructor options, or None when one is not hashable."""
+    items = []
+    for k, v in sorted(options.items()):
+        if isinstance(v, np.ndarray):
+            v = (v.shape, v.tobytes())
+        try:
+            hash(v)
+        except TypeError:
+            return None
+        items.append((k, v))
+    return tuple(items)
+
+
+def _solver(algorithm: str, options: dict[str, Any]) -> Solver:
+    key = _option_key(options)
+    if key is None:
+        return get_solver(algorithm, **options)
+    key = (algorithm, key)
+    solver = _solvers.get(key)
+    if solver is None:
+        solver = get_solver(algorithm, **options)
+        _solvers[key] = solver
+        if len(_solvers) > SOLVER_CACHE_SIZE:
+            _solvers.popitem(last=False)
+    else:
+        _solvers.move_to_end(key)
+    return solver
+
+
+def solve(
+    problem: GraspProblem,
+    algorithm: str = "liu-li",
+    *,
+    start: np.ndarray | None = None,
+    tol: float | None = None,
+    max_iter: int | None = None,
+    time_limit: float | None = None,
+    **options: Any,
+) -> SolveResult:
+    """Solve ``problem`` with ``algorithm`` (``gfobench.available()`` lists them).
+
+    ``start``: a previous solution's forces (warm start; what a solver does with it is its
+    ``warm_start`` contract), ``tol``: target accuracy in phi, ``max_iter``, ``time_limit``
+    [s].  Other keywords are the solver's declared options (``gfobench list``); an unknown
+    or mistyped one raises InvalidOption.  Solver instances are reused across calls with
+    the same options, so their off-line data (per list of contact models) is built once.
+    """
+    if not isinstance(problem, GraspProblem):
+        raise InvalidProblem(f"solve needs a GraspProblem, got {type(problem).__name__} "
+                             "(gfobench.load_problem reads a problem file)")
+    solver = _solver(algorithm, options)
+    return solver.solve(problem, start=start, tol=tol, max_iter=max_iter,
+                        time_limit=time_limit)
+
+
+__all__ = [
+    "Contact", "ContactModel", "GfobenchError", "GraspProblem", "InvalidOption",
+    "InvalidProblem", "Reference", "ReferenceFailed", "SolveResult", "Solver", "Status",
+    "UnknownAlgorithm", "Verification", "__version__", "available", "load_problem",
+    "load_problems", "reference_optimum", "solve", "verify",
+]

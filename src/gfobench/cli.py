@@ -12,11 +12,9 @@ from collections.abc import Sequence
 
 from threadpoolctl import threadpool_limits
 
+from gfobench import commands
 from gfobench.errors import GfobenchError
-
-
-class CliError(GfobenchError):
-    """A usage error reported as one line with exit code 2."""
+from gfobench.version import __version__
 
 
 class _Parser(argparse.ArgumentParser):
@@ -25,9 +23,7 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from gfobench import commands
-
-    p = _Parser(prog="gfobench", description=__doc__.splitlines()[0])
+    p = _Parser(prog="gfobench", description=(__doc__ or "gfobench").splitlines()[0])
     p.add_argument("--version", action="version", version=_version())
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
     commands.register(sub)
@@ -35,8 +31,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _version() -> str:
-    from gfobench import __version__
-
     return f"gfobench {__version__}"
 
 

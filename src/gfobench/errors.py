@@ -1,4 +1,4 @@
-"""The package's own exceptions: library errors never leak past these."""
+"""The package's own exceptions, all of them: library errors never leak past these."""
 
 
 class GfobenchError(Exception):
@@ -17,3 +17,22 @@ class UnknownAlgorithm(GfobenchError, KeyError):
 
     def __str__(self) -> str:  # KeyError quotes its message; keep it readable
         return str(self.args[0]) if self.args else "unknown algorithm"
+
+
+class InvalidOption(GfobenchError, ValueError):
+    """A solver option that is not declared, or has the wrong type or value.
+
+    The message names the solver, the option and the valid ones.
+    """
+
+
+class ReferenceFailed(GfobenchError):
+    """No conic solver could compute the reference optimum of a problem."""
+
+
+class SchemaError(GfobenchError, ValueError):
+    """A results-table row or file that does not fit its declared schema."""
+
+
+class UsageError(GfobenchError):
+    """A command-line argument that is not valid (the CLI exits with status 2)."""

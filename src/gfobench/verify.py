@@ -11,61 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from gfobench.algorithms.base import SolveResult
-from gfobench.errors import GfobenchError
+from gfobench.algorithms.base import SolveResult, Status
 from gfobench.problems.problem import GraspProblem
-
-
-class ReferenceFailed(GfobenchError):
-    """No conic solver could compute the reference optimum of a problem."""
-
+from gfobench.reference import Reference
 
 BALANCE_TOL = 1e-6  # ||G x - f_o|| / max(1, ||f_o||)
 CONE_TOL = 1e-7  # non-strict solvers: lambda_min(Q(x)) >= -CONE_TOL * max(1, max x_n)
-
-
-@dataclass(frozen=True)
-class Reference:
-    """phi* and x* of the max-det problem, to high accuracy."""
-
-    phi: float
-    x: np.ndarray
-    method: str
-
-
-def reference_optimum(problem: GraspProblem) -> Reference | None:
-    """phi* from cvxpy/Clarabel at tight tolerances, polished by Newton steps on phi.
-
-    Clarabel's formulation is independent of the algorithms under test; the polish only
-    sharpens its point to machine precision (phi is strictly convex on the affine set).
-    ``None`` when the grasp cannot hold its wrench.
-    """
-    from gfobench import algorithms
-    from gfobench.algorithms.base import Deadline
-    from gfobench.algorithms.newton import maxdet_newton
-
-    if not problem.balance_feasible:  # G x = f_o has no solution: closed form (lstsq)
-        return None
-    if problem.V.shape[1] == 0:  # no internal forces: x0 is the only balanced force
-        x0 = problem.x0
-        return Reference(problem.objective(x0), x0, "unique") if problem.min_eig(x0) > 0 \
-            else None
-    for name, tol in (("cvxpy-clarabel", 1e-10), ("cvxpy-clarabel", 1e-8), ("cvxpy-scs", 1e-7)):
-        res = algorithms.get(name).solve(problem, tol=tol, time_limit=20.0)
-        if res.status == "infeasible":
-            return None
-        if res.x is not None and math.isfinite(res.objective):
-            break
-    else:
-        raise ReferenceFailed(f"reference solve failed on {problem.name}: {res.status} "
-                              f"{res.message}")
-    y = problem.V.T @ (res.x - problem.x0)
-    out = maxdet_newton(problem.lmi, problem.x0, problem.V, problem.weights, y, tol=1e-15,
-                        max_iter=50, deadline=Deadline(None), record=False)
-    phi = problem.objective(out.x)
-    if math.isfinite(phi) and phi <= res.objective:
-        return Reference(phi, out.x, "clarabel+newton")
-    return Reference(res.objective, res.x, "clarabel")
 
 
 @dataclass(frozen=True)
@@ -75,7 +26,7 @@ class Verification:
     soc_margin: float  # smallest x_n - ||x_t||_s over the contacts
     gap: float  # phi(x') - phi*, x' = x moved onto G x = f_o; inf outside the open cone
     verified: bool
-    status: str  # the result's status, or "wrong"
+    status: Status  # the result's status, or Status.WRONG
 
 
 def gap_tolerance(tol: float, phi_star: float) -> float:
@@ -88,26 +39,30 @@ def verify(
     result: SolveResult,
     reference: Reference | None,
     *,
-    tol: float,
-    maxdet: bool | None = None,
-    strict: bool | None = None,
+    tol: float | None = None,
+    own_reference: float | None = None,
+    check_gap: bool = True,
 ) -> Verification:
-    """Check ``result`` against the problem and the reference optimum."""
-    exact = True
-    if maxdet is None or strict is None:
-        from gfobench.algorithms import solver_class
+    """Check ``result`` against the problem and the reference optimum, by the result's own
+    claims (``result.maxdet``, ``result.strict``, ``result.exact_cones``).
 
-        cls = solver_class(result.algorithm)
-        maxdet = cls.maxdet if maxdet is None else maxdet
-        strict = cls.strict if strict is None else strict
-        exact = cls.exact_cones
+    ``reference`` is phi*'s (``reference_optimum``; None when the grasp cannot hold its
+    wrench).  ``tol`` defaults to the tol the result was solved with.  A result that does
+    not minimize phi is checked for balance and cones, and, when ``own_reference`` (the
+    optimum of its own objective, e.g. ``tr_inv_reference``) is given, for its own gap.
+    ``check_gap=False``: no reference was computed; balance and cones only (an optimality
+    claim is then neither confirmed nor refuted, and ``infeasible`` is not judged).
+    """
+    tol = result.tol if tol is None else tol
+    if not math.isfinite(tol):
+        raise ValueError("verify needs tol: the result does not say what it was solved to")
     x = result.x
     if x is None:
         balance, cone, soc, gap = math.inf, -math.inf, -math.inf, math.inf
         checks = False
     else:
-        balance = float(np.linalg.norm(problem.G @ x - problem.wrench)
-                        / max(1.0, np.linalg.norm(problem.wrench)))
+        balance = float(np.linalg.norm(problem.G @ x - problem.wrench)) / max(
+            1.0, float(np.linalg.norm(problem.wrench)))
         cone = problem.min_eig(x)
         soc = float(problem.soc_slack(x).min())
         # the gap of x moved onto G x = f_o: a point that violates the balance by ~1e-8 (a
@@ -116,17 +71,24 @@ def verify(
         phi = problem.objective(x_bal)
         gap = phi - reference.phi if reference is not None and math.isfinite(phi) else math.inf
         scale = max(1.0, float(np.max(np.abs(x[problem.normal_index]))))
-        inside = cone > 0 and math.isfinite(phi) if strict else cone >= -CONE_TOL * scale
+        inside = (cone > 0 and math.isfinite(phi)) if result.strict else (
+            cone >= -CONE_TOL * scale)
         checks = balance <= BALANCE_TOL and inside
-        if maxdet:
+        if result.maxdet and check_gap:
             checks = checks and reference is not None and gap <= gap_tolerance(
                 tol, reference.phi)
-    if result.status == "optimal":
+        elif own_reference is not None:
+            own = result.own_objective
+            checks = checks and own is not None and own - own_reference <= gap_tolerance(
+                tol, own_reference)
+    if result.status == Status.OPTIMAL:
         verified = checks
-    elif result.status == "infeasible":
-        verified = reference is None
+    elif result.status == Status.INFEASIBLE:
+        verified = reference is None and check_gap
     else:
         verified = False
-    wrong = (result.status == "optimal" and not checks) or (
-        result.status == "infeasible" and reference is not None and exact)
-    return Verification(balance, cone, soc, gap, verified, "wrong" if wrong else result.status)
+    wrong = (result.status == Status.OPTIMAL and not checks) or (
+        result.status == Status.INFEASIBLE and reference is not None and result.exact_cones
+        and check_gap)
+    return Verification(balance, cone, soc, gap, verified,
+                        Status.WRONG if wrong else Status(result.status))

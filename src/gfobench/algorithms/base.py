@@ -3,6 +3,14 @@
 The harness (``Solver.solve``) owns timing, the common objective and error handling, so an
 algorithm module only implements ``setup`` (off-line, reusable across problems with the same
 contact models) and ``run`` (on-line).  Only ``setup`` and ``run`` are on the clock.
+
+Options are declared (``Solver.OPTIONS``, :class:`Option`) and checked when a solver is
+built: an unknown or mistyped option raises :class:`~gfobench.errors.InvalidOption`.
+
+Cache rule: off-line data a solver derives from a problem goes through
+``Solver.cached_offline`` (bounded, per instance, keyed by ``problem.model_key``).  A
+module-level ``functools.lru_cache`` is used only on pure functions of hashable *values*
+(tuples of contact models and floats), always with a ``maxsize``.
 """
 
 from __future__ import annotations
@@ -12,15 +20,76 @@ import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, ClassVar, Literal
+from enum import StrEnum
+from typing import Any, ClassVar
 
 import numpy as np
 
+from gfobench.errors import InvalidOption
 from gfobench.problems.problem import GraspProblem
 
-Status = Literal["optimal", "infeasible", "singular", "max_iter", "time_limit", "failed"]
-STATUSES: tuple[str, ...] = ("optimal", "infeasible", "singular", "max_iter", "time_limit",
-                             "failed")
+
+class Status(StrEnum):
+    """The status of a solve (a ``str``: ``Status.OPTIMAL == "optimal"``)."""
+
+    OPTIMAL = "optimal"
+    INFEASIBLE = "infeasible"  # the grasp cannot hold its wrench
+    SINGULAR = "singular"  # HTL phase I is singular here (rank test)
+    MAX_ITER = "max_iter"
+    TIME_LIMIT = "time_limit"
+    FAILED = "failed"
+    WRONG = "wrong"  # set only by gfobench.verify: a claim that failed verification
+
+
+STATUSES: tuple[str, ...] = tuple(s.value for s in Status if s is not Status.WRONG)
+
+
+class WarmStart(StrEnum):
+    """What a solver does with ``start`` (its warm-start contract)."""
+
+    PROJECTED = "projected"  # moved onto G x = f_o, used when strictly inside the cones
+    GUESS = "guess"  # handed to the method as its initial iterate
+    IGNORED = "ignored"  # every solve is cold
+
+
+@dataclass(frozen=True)
+class Option:
+    """A declared solver option: name, accepted type(s), default and a one-line doc."""
+
+    name: str
+    type: type | tuple[type, ...]
+    default: Any
+    doc: str
+    choices: tuple[Any, ...] | None = None
+    nullable: bool = False  # None is accepted (and means "the default rule")
+
+    def check(self, owner: str, value: Any) -> Any:
+        """The value as the solver stores it; InvalidOption when it is not acceptable."""
+        if value is None and self.nullable:
+            return None
+        types = self.type if isinstance(self.type, tuple) else (self.type,)
+        if float in types and isinstance(value, int) and not isinstance(value, bool):
+            value = float(value)
+        ok = isinstance(value, types) and not (bool not in types and isinstance(value, bool))
+        if np.ndarray in types and isinstance(value, (list, tuple)):
+            value, ok = np.asarray(value, float), True
+        if not ok:
+            want = " or ".join(t.__name__ for t in types) + (" or None" if self.nullable else "")
+            raise InvalidOption(f"{owner}: option {self.name!r} must be {want}, got "
+                                f"{type(value).__name__} {value!r}")
+        if self.choices is not None and value not in self.choices:
+            raise InvalidOption(f"{owner}: option {self.name!r} must be one of "
+                                f"{', '.join(map(repr, self.choices))}, got {value!r}")
+        if isinstance(value, float) and not math.isfinite(value):
+            raise InvalidOption(f"{owner}: option {self.name!r} must be finite, got {value!r}")
+        return value
+
+    def describe(self) -> str:
+        kind = "|".join(repr(c) for c in self.choices) if self.choices else (
+            "/".join(t.__name__ for t in (self.type if isinstance(self.type, tuple)
+                                          else (self.type,))))
+        default = "array" if isinstance(self.default, np.ndarray) else repr(self.default)
+        return f"{self.name} ({kind}, default {default}): {self.doc}"
 
 
 @dataclass(frozen=True)
@@ -43,11 +112,18 @@ class RunOutput:
     iterations: int = 0
     own_objective: float | None = None  # the algorithm's own objective, where it differs
     iterates: list[tuple[float, np.ndarray]] = field(default_factory=list)  # (elapsed, x_k)
+    certificate: np.ndarray | None = None  # infeasibility: w with G^T w in K*, w . f_o < 0
 
 
 @dataclass
 class SolveResult:
-    """One solve: forces, status and timings; phi is computed by the harness, off the clock."""
+    """One solve: forces, status and timings; phi is computed by the harness, off the clock.
+
+    The result also carries what its solver claims about it, so that ``gfobench.verify``
+    judges it by those claims: ``maxdet`` (x minimizes phi), ``strict`` (x strictly inside
+    the cones), ``exact_cones`` (``infeasible`` is about the true cones), the ``tol`` it
+    was asked for and the solver's ``warm_start`` contract.
+    """
 
     algorithm: str
     status: Status
@@ -60,6 +136,12 @@ class SolveResult:
     history: list[HistoryEntry] = field(default_factory=list)
     setup_s: float = 0.0  # off-line part (0 when reused from the cache)
     solve_s: float = 0.0  # on-line part
+    maxdet: bool = True
+    strict: bool = True
+    exact_cones: bool = True
+    tol: float = math.nan
+    warm_start: WarmStart = WarmStart.IGNORED
+    certificate: np.ndarray | None = None
 
     @property
     def time_s(self) -> float:
@@ -67,7 +149,7 @@ class SolveResult:
 
     @property
     def ok(self) -> bool:
-        return self.status == "optimal"
+        return self.status == Status.OPTIMAL
 
 
 class Deadline:
@@ -81,29 +163,61 @@ class Deadline:
     def passed(self) -> bool:
         return self.t_end != math.inf and time.perf_counter() > self.t_end
 
+    def remaining(self, floor: float = 1e-3) -> float | None:
+        """Seconds left (at least ``floor``, for a foreign solver's own limit); None: no limit."""
+        if self.t_end == math.inf:
+            return None
+        return max(self.t_end - time.perf_counter(), floor)
+
 
 class Solver(ABC):
-    """An algorithm for the GFO problem.  Subclasses set ``name``, ``description`` and
-    implement ``run`` (and ``setup`` if they have an off-line part)."""
+    """An algorithm for the GFO problem.  Subclasses set ``name``, ``description``,
+    ``stopping``, declare ``OPTIONS`` and implement ``run`` (and ``setup`` if they have an
+    off-line part).  Options are read from ``self.options``."""
 
     name: ClassVar[str]
     description: ClassVar[str]
+    #: how ``tol`` / ``max_iter`` map onto the algorithm's own stopping rule
+    stopping: ClassVar[str] = ""
+    #: options of this class (those of its bases are inherited, see ``declared_options``)
+    OPTIONS: ClassVar[tuple[Option, ...]] = (
+        Option("record", bool, True, "keep every iterate's forces (the result's history)"),
+    )
     #: True when the algorithm minimizes the common max-det objective phi; its result is then
     #: checked against the reference optimum.  Baselines with another objective set False.
-    maxdet: ClassVar[bool] = True
+    maxdet: bool = True
     #: True when the result must lie strictly inside the cones (phi finite).
-    strict: ClassVar[bool] = True
+    strict: bool = True
     #: False when the algorithm replaces the friction cones by inner approximations, so its
     #: ``infeasible`` is about its own, smaller problem and is not counted as wrong.
-    exact_cones: ClassVar[bool] = True
+    exact_cones: bool = True
+    warm_start: ClassVar[WarmStart] = WarmStart.IGNORED
     default_tol: ClassVar[float] = 1e-9
     default_max_iter: ClassVar[int] = 100
-
-    def __init__(self, **options: Any) -> None:
-        self.options = options
-
     #: off-line entries kept per solver instance (random mu makes many contact-model lists)
     offline_cache_size: ClassVar[int] = 256
+
+    def __init__(self, **options: Any) -> None:
+        declared = {o.name: o for o in self.declared_options()}
+        unknown = sorted(set(options) - set(declared))
+        if unknown:
+            raise InvalidOption(
+                f"{self.name}: unknown option{'s' if len(unknown) > 1 else ''} "
+                f"{', '.join(map(repr, unknown))}; valid options: {', '.join(declared)} "
+                "(tol, max_iter, time_limit and start go to solve())")
+        self.options: dict[str, Any] = {
+            k: o.check(self.name, options[k]) if k in options else o.default
+            for k, o in declared.items()}
+        self._offline_cache: dict[tuple, Any] = {}
+
+    @classmethod
+    def declared_options(cls) -> tuple[Option, ...]:
+        """Every option of the class, its bases' first."""
+        seen: dict[str, Option] = {}
+        for klass in reversed(cls.__mro__):
+            for o in klass.__dict__.get("OPTIONS", ()):
+                seen[o.name] = o
+        return tuple(seen.values())
 
     def setup(self, problem: GraspProblem) -> Any:
         """Off-line work that depends only on the contact models (cache it by
@@ -112,7 +226,7 @@ class Solver(ABC):
 
     def cached_offline(self, problem: GraspProblem, build: Callable[[GraspProblem], Any]) -> Any:
         """``build(problem)`` once per ``problem.model_key``; the oldest entry goes when full."""
-        cache: dict[tuple, Any] = self.__dict__.setdefault("_offline_cache", {})
+        cache = self._offline_cache
         entry = cache.get(problem.model_key)
         if entry is None:
             if len(cache) >= self.offline_cache_size:
@@ -132,6 +246,12 @@ class Solver(ABC):
         deadline: Deadline,
     ) -> RunOutput:
         """The on-line solve."""
+
+    def _result(self, status: Status, x: np.ndarray | None, tol: float, **fields: Any
+                ) -> SolveResult:
+        return SolveResult(self.name, Status(status), x, maxdet=self.maxdet, strict=self.strict,
+                           exact_cones=self.exact_cones, tol=tol, warm_start=self.warm_start,
+                           **fields)
 
     def solve(
         self,
@@ -154,19 +274,17 @@ class Solver(ABC):
             t2 = time.perf_counter()
         except Exception as exc:  # numerical trouble is a status, not a crash
             t2 = time.perf_counter()
-            return SolveResult(self.name, "failed", None, message=f"{type(exc).__name__}: {exc}",
-                               solve_s=t2 - t0)
+            return self._result(Status.FAILED, None, tol,
+                                message=f"{type(exc).__name__}: {exc}", solve_s=t2 - t0)
         x = None if out.x is None else np.asarray(out.x, float)
         if x is not None and (x.shape != (problem.n,) or not np.all(np.isfinite(x))):
-            return SolveResult(self.name, "failed", None, message="non-finite or misshapen x",
-                               iterations=out.iterations, setup_s=t1 - t0, solve_s=t2 - t1)
+            return self._result(Status.FAILED, None, tol, message="non-finite or misshapen x",
+                                iterations=out.iterations, setup_s=t1 - t0, solve_s=t2 - t1)
         history = [
             HistoryEntry(problem.objective(xk), el, problem.min_eig(xk)) for el, xk in out.iterates
         ]
-        return SolveResult(
-            algorithm=self.name,
-            status=out.status,
-            x=x,
+        return self._result(
+            out.status, x, tol,
             y=out.y,
             message=out.message,
             iterations=out.iterations,
@@ -175,4 +293,5 @@ class Solver(ABC):
             history=history,
             setup_s=t1 - t0,
             solve_s=t2 - t1,
+            certificate=out.certificate,
         )

@@ -34,14 +34,14 @@ import scipy.linalg as sla
 import scipy.sparse as sp
 from scipy.linalg.lapack import dpotrf, dpotrs
 
-from gfobench.algorithms.base import Deadline, RunOutput, Solver
+from gfobench.algorithms.base import Deadline, Option, RunOutput, Solver, Status, WarmStart
 from gfobench.algorithms.bhm_structure import (
     VecStructure,
     balance_matrix,
     balance_rows,
     vec_structure,
 )
-from gfobench.errors import GfobenchError
+from gfobench.algorithms.initial_point import initial_point
 from gfobench.problems.problem import GraspProblem
 
 Projection = Callable[[np.ndarray], np.ndarray]
@@ -53,17 +53,6 @@ TAU = 0.5  # ABBmin switch
 BB_WINDOW = 5  # ABBmin: smallest short step of the last few
 ROUNDING = 1e-12  # relative noise of log det at cond(Q) ~ 1e5 is ~ 1e-13
 CERTIFY_EVERY = 50
-
-_STRUCTURES: dict[tuple, VecStructure] = {}
-
-
-def structure(problem: GraspProblem) -> VecStructure:
-    """B1, S and vec(E_q) for the problem's contact models (off-line, cached)."""
-    st = _STRUCTURES.get(problem.model_key)
-    if st is None:
-        st = _STRUCTURES[problem.model_key] = vec_structure(problem.lmi)
-    return st
-
 
 def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix) -> Projection:
     """v -> P v with P = I - B^T (B B^T)^-1 B, B = [B1; B2], B B^T formed and factored here."""
@@ -266,21 +255,26 @@ def bhm_flow(
 class BHM(Solver):
     name = "bhm"
     description = "Buss-Hashimoto-Moore gradient flow (12), full projection formed on-line"
+    stopping = ("duality gap of the dual point Z (every iteration) or the reduced Newton "
+                "decrement (every 50 iterations) <= tol, in the barrier's own objective; "
+                "max_iter flow steps.")
+    warm_start = WarmStart.PROJECTED
     default_tol = 1e-11
     default_max_iter = 5000
+    OPTIONS = (
+        Option("barrier", str, "logdet", "logdet: Tr(Wp Q) - log det Q (max-det optimum); "
+               "inverse: Tr(Wp Q + Wi Q^-1) (eq. (9), its own optimum)", choices=BARRIERS),
+        Option("Wi", np.ndarray, None, "the inverse barrier's weight (None: I)", nullable=True),
+    )
 
-    def __init__(self, barrier: str = "logdet", Wi: Any = None, **options: Any) -> None:
-        if barrier not in BARRIERS:
-            raise GfobenchError(f"{self.name}: barrier must be one of {', '.join(BARRIERS)}, "
-                                f"got {barrier!r}")
-        super().__init__(barrier=barrier, Wi=Wi, **options)
-        self.barrier = barrier
-        self.Wi = None if Wi is None else np.asarray(Wi, float)
-        if barrier == "inverse":
-            self.maxdet = False  # its own optimum, not phi's
+    def __init__(self, **options: Any) -> None:
+        super().__init__(**options)
+        self.barrier = self.options["barrier"]
+        self.Wi = self.options["Wi"]
+        self.maxdet = self.barrier == "logdet"  # the inverse barrier has its own optimum
 
     def setup(self, problem: GraspProblem) -> Any:
-        return structure(problem)
+        return self.cached_offline(problem, lambda p: vec_structure(p.lmi))
 
     def structure_of(self, offline: Any) -> VecStructure:
         return offline
@@ -299,12 +293,10 @@ class BHM(Solver):
         max_iter: int,
         deadline: Deadline,
     ) -> RunOutput:
-        from gfobench.algorithms.initial import initial_point
-
         t_start = time.perf_counter()
         st = self.structure_of(offline)
-        init = initial_point(problem, start=start, deadline=deadline)
-        if init.status != "optimal":
+        init = initial_point(problem, start, deadline=deadline)
+        if init.status != Status.OPTIMAL or init.x is None:
             return RunOutput(init.status, message=f"initial point ({init.method}): "
                              f"{init.message}", iterations=init.iterations)
         Wi = None
@@ -320,11 +312,11 @@ class BHM(Solver):
                        certify=newton_gap(st, problem.V, problem.weights, Wi))
         x = st.read_x(res.q)
         return RunOutput(
-            status=res.status,  # type: ignore[arg-type]
+            status=Status(res.status),
             x=x,
             y=problem.V.T @ (x - problem.x0),
             message=f"{res.message}; start: {init.method}",
             iterations=res.iterations,
             own_objective=res.value,
-            iterates=res.iterates,
+            iterates=res.iterates if self.options["record"] else [],
         )

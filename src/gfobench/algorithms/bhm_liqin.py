@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
-from gfobench.algorithms.bhm import BHM, Projection, structure
-from gfobench.algorithms.bhm_structure import VecStructure, b11_inverse
+from gfobench.algorithms.bhm import BHM, Projection
+from gfobench.algorithms.bhm_structure import VecStructure, b11_inverse, vec_structure
 from gfobench.problems.problem import GraspProblem
 
 
@@ -37,17 +37,10 @@ class LiQinOffline:
         return (self.B1 @ self.B1T).tocsr()
 
 
-_OFFLINE: dict[tuple, LiQinOffline] = {}
-
-
 def liqin_offline(problem: GraspProblem) -> LiQinOffline:
-    """B1 and B11^-1 for the problem's contact models, cached at module level."""
-    off = _OFFLINE.get(problem.model_key)
-    if off is None:
-        st = structure(problem)
-        off = _OFFLINE[problem.model_key] = LiQinOffline(st, st.B1, st.B1.T.tocsr(),
-                                                         b11_inverse(st))
-    return off
+    """B1 and B11^-1 for the problem's contact models (off-line)."""
+    st = vec_structure(problem.lmi)
+    return LiQinOffline(st, st.B1, st.B1.T.tocsr(), b11_inverse(st))
 
 
 def liqin_projection(off: LiQinOffline, B2: sp.csr_matrix) -> Projection:
@@ -79,7 +72,7 @@ class BHMLiQin(BHM):
     description = "BHM gradient flow with Li-Qin's off-line/on-line block inverse"
 
     def setup(self, problem: GraspProblem) -> Any:
-        return liqin_offline(problem)
+        return self.cached_offline(problem, liqin_offline)
 
     def structure_of(self, offline: Any) -> VecStructure:
         return offline.structure

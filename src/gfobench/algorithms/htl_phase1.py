@@ -1,22 +1,24 @@
 """HTL phase I alone (eqs. (18)-(20)): min t s.t. Q~(y) + t I >= 0, stopping once t < 0.
 
 The result is a strictly feasible point, not an optimum of phi (``maxdet = False``).
-Stopping: as soon as t < 0, or when a centred point certifies t* >= 0 (``infeasible``);
 ``singular`` (by the rank test) where the phase-I Newton system is singular.
 """
 
 from __future__ import annotations
 
 from gfobench.algorithms.base import RunOutput, Solver
-from gfobench.algorithms.htl import htl_initial
+from gfobench.algorithms.initial_point import initial_point
 
 
 class HTLPhase1(Solver):
     name = "htl-phase1"
     description = "HTL phase I: a strictly feasible point by min t s.t. Q~(y) + tI >= 0"
+    stopping = ("as soon as t < 0 (a strictly feasible point), or when a centred point "
+                "certifies t* >= 0 (infeasible); max_iter barrier Newton steps.")
     maxdet = False
     default_max_iter = 200
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
-        ip = htl_initial(problem, None, deadline)
+        ip = initial_point(problem, None, on_singular="fail", max_iter=max_iter,
+                           deadline=deadline)
         return RunOutput(ip.status, ip.x, ip.y, ip.message, ip.iterations)

@@ -38,7 +38,6 @@ the iteration limit counts as max_iter.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -47,9 +46,9 @@ import osqp
 import proxsuite
 import scipy.sparse as sp
 
-from gfobench.algorithms.base import Deadline, RunOutput, Solver
-from gfobench.algorithms.socp import BalanceStack
-from gfobench.errors import GfobenchError
+from gfobench.algorithms.base import Option, RunOutput, Solver, Status, WarmStart
+from gfobench.algorithms.conic import BalanceStack
+from gfobench.errors import InvalidOption
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
 
@@ -95,40 +94,27 @@ def qp_structure(problem: GraspProblem, facets: int) -> QpStructure:
     return QpStructure(BalanceStack(C), C.toarray(), C.shape[0])
 
 
-def _options(name: str, options: dict) -> tuple[int, float]:
-    facets = options.get("facets", 8)
-    if isinstance(facets, bool) or not isinstance(facets, (int, np.integer)) or facets < 3:
-        raise GfobenchError(f"{name}: facets must be an integer >= 3, got {facets!r}")
-    raw = options.get("normal_weight", 0.0)
-    try:
-        w = float(raw)
-    except (TypeError, ValueError):
-        w = math.nan
-    if isinstance(raw, bool) or not math.isfinite(w):
-        raise GfobenchError(f"{name}: normal_weight must be a finite number, got {raw!r}")
-    return int(facets), w
-
-
 def qp_cost(x: np.ndarray, e0: np.ndarray, w: float) -> float:
     """0.5 ||x||^2 + w e0^T x, the QP's own objective."""
     return float(0.5 * x @ x + w * (e0 @ x))
-
-
-def _remaining(deadline: Deadline) -> float | None:
-    if deadline.t_end == math.inf:
-        return None
-    return max(deadline.t_end - time.perf_counter(), 1e-3)
 
 
 class _PyramidQP(Solver):
     maxdet = False
     strict = False
     exact_cones = False  # inscribed pyramids: may call a feasible grasp infeasible
+    warm_start = WarmStart.GUESS
     default_max_iter = 10_000
+    OPTIONS = (
+        Option("facets", int, 8, "facets of each inscribed friction pyramid (>= 3)"),
+        Option("normal_weight", float, 0.0, "w in 0.5 ||x||^2 + w e0^T x"),
+    )
 
     def __init__(self, **options: Any) -> None:
         super().__init__(**options)
-        self.facets, self.normal_weight = _options(self.name, options)
+        self.facets, self.normal_weight = self.options["facets"], self.options["normal_weight"]
+        if self.facets < 3:
+            raise InvalidOption(f"{self.name}: option 'facets' must be >= 3, got {self.facets}")
 
     def setup(self, problem: GraspProblem) -> Any:
         return self.cached_offline(problem, self.build)
@@ -136,13 +122,13 @@ class _PyramidQP(Solver):
     def build(self, problem: GraspProblem) -> Any:
         raise NotImplementedError
 
-    def output(self, problem: GraspProblem, status: str, x: Any, message: str,
+    def output(self, problem: GraspProblem, status: Status, x: Any, message: str,
                iterations: int) -> RunOutput:
-        if status not in ("optimal", "max_iter", "time_limit") or x is None:
+        if status not in (Status.OPTIMAL, Status.MAX_ITER, Status.TIME_LIMIT) or x is None:
             return RunOutput(status, message=message, iterations=iterations)
         x = np.array(x, float)
         if not np.all(np.isfinite(x)):
-            return RunOutput("failed", message=message + " (non-finite x)",
+            return RunOutput(Status.FAILED, message=message + " (non-finite x)",
                              iterations=iterations)
         return RunOutput(status, x=x, message=message, iterations=iterations,
                          own_objective=qp_cost(x, problem.weights, self.normal_weight))
@@ -156,12 +142,12 @@ class _OsqpOffline:
 
 
 _OSQP_STATUS = {
-    osqp.SolverStatus.OSQP_SOLVED: "optimal",
-    osqp.SolverStatus.OSQP_SOLVED_INACCURATE: "optimal",
-    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE: "infeasible",
-    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE: "infeasible",
-    osqp.SolverStatus.OSQP_MAX_ITER_REACHED: "max_iter",
-    osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED: "time_limit",
+    osqp.SolverStatus.OSQP_SOLVED: Status.OPTIMAL,
+    osqp.SolverStatus.OSQP_SOLVED_INACCURATE: Status.OPTIMAL,
+    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE: Status.INFEASIBLE,
+    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE: Status.INFEASIBLE,
+    osqp.SolverStatus.OSQP_MAX_ITER_REACHED: Status.MAX_ITER,
+    osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED: Status.TIME_LIMIT,
 }
 
 
@@ -169,7 +155,7 @@ class QpOSQP(_PyramidQP):
     name = "qp-osqp"
     description = "minimum-norm forces in inscribed friction pyramids (linearized-cone QP), OSQP"
     default_max_iter = 50_000
-    stopping = ("Stopping: OSQP eps_abs = min(tol, 1e-7), eps_rel = 0, polishing on (the QP does "
+    stopping = ("OSQP eps_abs = min(tol, 1e-7), eps_rel = 0, polishing on (the QP does "
                 "not minimize phi: tol only sets its residual tolerance).")
 
     def build(self, problem: GraspProblem) -> _OsqpOffline:
@@ -190,23 +176,23 @@ class QpOSQP(_PyramidQP):
         u = np.concatenate((problem.wrench, np.zeros(m - 6)))
         solver.update(q=self.normal_weight * problem.weights, l=l, u=u,
                       Ax=off.structure.stack.data(problem.G))
-        limit = _remaining(deadline)
+        limit = deadline.remaining()
         solver.update_settings(eps_abs=min(tol, FEAS_CAP), eps_rel=0.0, max_iter=max_iter,
                                time_limit=1e10 if limit is None else limit, rho=off.rho)
         x0 = np.zeros(problem.n) if start is None else np.asarray(start, float)
         solver.warm_start(x=x0, y=np.zeros(m))
         res = solver.solve(raise_error=False)
-        status = _OSQP_STATUS.get(res.info.status_val, "failed")
+        status = _OSQP_STATUS.get(res.info.status_val, Status.FAILED)
         if "inaccurate" in str(res.info.status) and res.info.iter >= max_iter:
-            status = "max_iter"
+            status = Status.MAX_ITER
         return self.output(problem, status, res.x, f"osqp: {res.info.status}",
                            int(res.info.iter))
 
 
 _PROX_STATUS = {
-    "PROXQP_SOLVED": "optimal",
-    "PROXQP_PRIMAL_INFEASIBLE": "infeasible",
-    "PROXQP_MAX_ITER_REACHED": "max_iter",
+    "PROXQP_SOLVED": Status.OPTIMAL,
+    "PROXQP_PRIMAL_INFEASIBLE": Status.INFEASIBLE,
+    "PROXQP_MAX_ITER_REACHED": Status.MAX_ITER,
 }
 
 
@@ -220,7 +206,7 @@ class QpProxsuite(_PyramidQP):
     name = "qp-proxsuite"
     description = ("minimum-norm forces in inscribed friction pyramids (linearized-cone QP), "
                    "proxsuite")
-    stopping = ("Stopping: ProxQP eps_abs = min(tol, 1e-7), eps_rel = 0, infeasibility "
+    stopping = ("ProxQP eps_abs = min(tol, 1e-7), eps_rel = 0, infeasibility "
                 "thresholds 1e-8 (the QP does not minimize phi: tol only sets its residuals).")
 
     def build(self, problem: GraspProblem) -> _ProxOffline:
@@ -247,5 +233,5 @@ class QpProxsuite(_PyramidQP):
         else:
             qp.solve(np.asarray(start, float), None, None)
         name = str(qp.results.info.status).rsplit(".", 1)[-1]
-        return self.output(problem, _PROX_STATUS.get(name, "failed"), qp.results.x,
+        return self.output(problem, _PROX_STATUS.get(name, Status.FAILED), qp.results.x,
                            f"proxsuite: {name}", int(qp.results.info.iter))

@@ -22,8 +22,6 @@ anything else -> failed.
 
 from __future__ import annotations
 
-import math
-import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -31,71 +29,11 @@ import clarabel
 import numpy as np
 import scipy.sparse as sp
 
-from gfobench.algorithms.base import Deadline, RunOutput, Solver
-from gfobench.errors import GfobenchError
+from gfobench.algorithms.base import Option, RunOutput, Solver, Status
+from gfobench.algorithms.conic import BalanceStack, clarabel_settings, clarabel_status
+from gfobench.errors import InvalidOption
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
-
-
-class BalanceStack:
-    """The CSC pattern of ``[G; C]`` with the 6 x n block G stored dense at the top.
-
-    C is constant (one contact-model list); ``data(G)`` writes a new G into a copy of the
-    value array, so the pattern (and a solver's symbolic factorization) can be reused.
-    """
-
-    def __init__(self, C: sp.spmatrix) -> None:
-        C = sp.csc_matrix(C)
-        C.sort_indices()
-        m, n = C.shape
-        counts = np.diff(C.indptr) + 6
-        self.indptr = np.concatenate(([0], np.cumsum(counts))).astype(np.int64)
-        self.indices = np.empty(self.indptr[-1], dtype=np.int64)
-        self.base = np.zeros(self.indptr[-1])
-        for j in range(n):
-            a, b = self.indptr[j], self.indptr[j + 1]
-            ca, cb = C.indptr[j], C.indptr[j + 1]
-            self.indices[a : a + 6] = np.arange(6)
-            self.indices[a + 6 : b] = C.indices[ca:cb] + 6
-            self.base[a + 6 : b] = C.data[ca:cb]
-        self.g_pos = self.indptr[:-1][None, :] + np.arange(6)[:, None]  # (6, n) -> data index
-        self.shape = (m + 6, n)
-
-    def data(self, G: np.ndarray) -> np.ndarray:
-        d = self.base.copy()
-        d[self.g_pos] = G
-        return d
-
-    def matrix(self, G: np.ndarray) -> sp.csc_matrix:
-        return sp.csc_matrix((self.data(G), self.indices.copy(), self.indptr.copy()),
-                             shape=self.shape)
-
-
-def clarabel_settings(tol: float, max_iter: int, deadline: Deadline) -> clarabel.DefaultSettings:
-    """Clarabel settings from the harness's tol / max_iter / deadline (module docstring)."""
-    st = clarabel.DefaultSettings()
-    st.verbose = False
-    st.tol_gap_abs = tol
-    st.tol_gap_rel = tol / 100
-    st.tol_feas = min(max(tol, 1e-12), 1e-8)
-    st.max_iter = max_iter
-    if deadline.t_end != math.inf:
-        st.time_limit = max(deadline.t_end - time.perf_counter(), 1e-3)
-    return st
-
-
-_STATUS = {
-    "Solved": "optimal",
-    "AlmostSolved": "optimal",
-    "PrimalInfeasible": "infeasible",
-    "AlmostPrimalInfeasible": "infeasible",
-    "MaxIterations": "max_iter",
-    "MaxTime": "time_limit",
-}
-
-
-def clarabel_status(status: object) -> str:
-    return _STATUS.get(str(status), "failed")
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,15 +76,17 @@ class SocpClarabel(Solver):
     maxdet = False
     strict = False
     default_max_iter = 200
-    stopping = ("Stopping: Clarabel tol_gap_abs = tol, tol_gap_rel = tol/100 (gap in N of total "
-                "normal force), tol_feas = clip(tol, 1e-12, 1e-8).")
+    stopping = ("Clarabel tol_gap_abs = tol, tol_gap_rel = tol/100 (gap in N of total "
+                "normal force), tol_feas = clip(tol, 1e-12, 1e-8); max_iter and the time "
+                "limit pass through.")
+    OPTIONS = (Option("margin", float, 0.0, "x_n - ||x_t||_s >= margin on every contact [N]"),)
 
     def __init__(self, **options: Any) -> None:
         super().__init__(**options)
-        self.margin = float(options.get("margin", 0.0))
-        if not (self.margin >= 0 and math.isfinite(self.margin)):
-            raise GfobenchError(f"socp-clarabel: margin must be a finite number >= 0, "
-                                f"got {options.get('margin')!r}")
+        self.margin = self.options["margin"]
+        if self.margin < 0:
+            raise InvalidOption(f"socp-clarabel: option 'margin' must be >= 0, "
+                                f"got {self.margin!r}")
 
     def setup(self, problem: GraspProblem) -> SocpStructure:
         return self.cached_offline(problem, socp_structure)
@@ -161,7 +101,8 @@ class SocpClarabel(Solver):
                                         clarabel_settings(tol, max_iter, deadline))
         sol = solver.solve()
         status = clarabel_status(sol.status)
-        x = np.array(sol.x, float) if status in ("optimal", "max_iter", "time_limit") else None
+        usable = status in (Status.OPTIMAL, Status.MAX_ITER, Status.TIME_LIMIT)
+        x = np.array(sol.x, float) if usable else None
         if x is not None and not np.all(np.isfinite(x)):
             x = None
         own = float(problem.weights @ x) if x is not None else None

@@ -9,10 +9,4 @@ SUBCOMMANDS = ("inspect", "solve", "run", "report", "list")
 
 def register(subparsers) -> None:
     for name in SUBCOMMANDS:
-        try:
-            module = import_module(f"gfobench.commands.{name}_cmd")
-        except ModuleNotFoundError as exc:  # a subcommand still being written
-            if exc.name != f"gfobench.commands.{name}_cmd":
-                raise
-            continue
-        module.add_parser(subparsers)
+        import_module(f"gfobench.commands.{name}_cmd").add_parser(subparsers)

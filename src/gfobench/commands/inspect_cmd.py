@@ -62,7 +62,7 @@ def _print_human(rep: dict) -> None:
     console.print(g)
 
 def handle(args) -> int:
-    from gfobench.analysis import inspect_problem
+    from gfobench.problems.analysis import inspect_problem
     from gfobench.problems.io import is_problem_set, problems_from_json, read_json
 
     data = read_json(args.file)

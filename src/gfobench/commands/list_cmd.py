@@ -19,21 +19,21 @@ def add_parser(subparsers) -> None:
 
 def handle(args) -> int:
     from gfobench import algorithms
-    from gfobench.runner import importable
-    from gfobench.settings import SETTINGS
+    from gfobench.bench.settings import SETTINGS
 
     print("algorithms:")
     for a in algorithms.available():
-        if importable(a):
-            print(f"  {a:<16} {algorithms.solver_class(a).description}")
-        else:
-            print(f"  {a:<16} (not available yet)")
+        cls = algorithms.solver_class(a)
+        print(f"  {a:<16} {cls.description}")
+        print(f"  {'':<16}   warm start: {cls.warm_start}; stopping: {cls.stopping}")
+        for o in cls.declared_options():
+            print(f"  {'':<16}   option {o.describe()}")
     print("problem sets:")
     for s, doc in SET_DOC.items():
         print(f"  {s:<16} {doc}")
     print("settings:")
-    for s in SETTINGS.values():
-        limit = "own max_iter" if s.max_iter is None else f"max_iter {s.max_iter}"
-        print(f"  {s.name:<16} tol {s.tol:g}, {limit}, time limit {s.time_limit:g} s: "
-              f"{s.description}")
+    for st in SETTINGS.values():
+        limit = "own max_iter" if st.max_iter is None else f"max_iter {st.max_iter}"
+        print(f"  {st.name:<16} tol {st.tol:g}, {limit}, time limit {st.time_limit:g} s: "
+              f"{st.description}")
     return 0

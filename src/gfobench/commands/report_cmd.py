@@ -13,7 +13,7 @@ def add_parser(subparsers) -> None:
 
 
 def handle(args) -> int:
-    from gfobench import report
+    from gfobench.report.build import build
 
-    print(f"report: {report.build(args.dir)}")
+    print(f"report: {build(args.dir)}")
     return 0

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from gfobench.cli import CliError
+from gfobench.errors import UsageError
 
 QUICK = {"count": 1, "repeat": 3, "settings": ("mid",), "trajectory_budget_s": 0.5,
          "time_limit_cap": 0.25}
@@ -43,7 +43,7 @@ def _names(values: list[str] | None) -> tuple[str, ...] | None:
         return None
     out = tuple(v.strip() for raw in values for v in raw.split(",") if v.strip())
     if not out:
-        raise CliError("an empty list of names")
+        raise UsageError("an empty list of names")
     return out
 
 
@@ -61,17 +61,18 @@ def parse_fingers(text: str) -> tuple[int, ...]:
             else:
                 out.append(int(part))
     except ValueError:
-        raise CliError(f"--fingers: expected a range like 2-6 or a list like 3,4, got {text!r}"
+        raise UsageError(f"--fingers: expected a range like 2-6 or a list like 3,4, got {text!r}"
                        ) from None
     if not out or any(not 2 <= k <= MAX_CONTACTS for k in out):
-        raise CliError(f"--fingers: numbers of fingers must be in 2..{MAX_CONTACTS}, got {text!r}")
+        raise UsageError(f"--fingers: numbers of fingers must be in 2..{MAX_CONTACTS}, "
+                         f"got {text!r}")
     return tuple(sorted(set(out)))
 
 
 def config_from_args(args):
     from gfobench import algorithms
-    from gfobench.runner import ALL_SETS, RunConfig
-    from gfobench.settings import SETTINGS
+    from gfobench.bench.config import ALL_SETS, RunConfig
+    from gfobench.bench.settings import SETTINGS
 
     cfg = RunConfig(out=args.out, seed=args.seed, rerun=args.rerun,
                     quick=args.quick, fingers=parse_fingers(args.fingers))
@@ -81,30 +82,30 @@ def config_from_args(args):
     if sets is not None:
         bad = [s for s in sets if s not in ALL_SETS]
         if bad:
-            raise CliError(f"--sets: unknown set {bad[0]!r}; choose from {', '.join(ALL_SETS)}")
+            raise UsageError(f"--sets: unknown set {bad[0]!r}; choose from {', '.join(ALL_SETS)}")
         cfg = replace(cfg, sets=tuple(dict.fromkeys(sets)))
     algs = _names(args.algorithms)
     if algs is not None:
         bad = [a for a in algs if a not in algorithms.available()]
         if bad:
-            raise CliError(f"--algorithms: unknown algorithm {bad[0]!r}; available: "
+            raise UsageError(f"--algorithms: unknown algorithm {bad[0]!r}; available: "
                            f"{', '.join(algorithms.available())}")
         cfg = replace(cfg, algorithms=tuple(dict.fromkeys(algs)))
     settings = _names(args.settings)
     if settings is not None:
         bad = [s for s in settings if s not in SETTINGS]
         if bad:
-            raise CliError(f"--settings: unknown setting {bad[0]!r}; choose from "
+            raise UsageError(f"--settings: unknown setting {bad[0]!r}; choose from "
                            f"{', '.join(SETTINGS)}")
         cfg = replace(cfg, settings=tuple(dict.fromkeys(settings)))
     for opt, value in (("count", args.count), ("repeat", args.repeat)):
         if value is not None:
             if value < 1:
-                raise CliError(f"--{opt} must be >= 1, got {value}")
+                raise UsageError(f"--{opt} must be >= 1, got {value}")
             cfg = replace(cfg, **{opt: value})
     if args.trajectory_budget is not None:
         if not args.trajectory_budget > 0:
-            raise CliError(f"--trajectory-budget must be > 0, got {args.trajectory_budget}")
+            raise UsageError(f"--trajectory-budget must be > 0, got {args.trajectory_budget}")
         cfg = replace(cfg, trajectory_budget_s=args.trajectory_budget)
     return cfg
 
@@ -131,13 +132,15 @@ def command_line(args) -> list[str]:
 def handle(args) -> int:
     from rich.console import Console
 
-    from gfobench import report, runner
+    from gfobench.bench.orchestrate import run
+    from gfobench.commands.progress import RichProgress
+    from gfobench.report.build import build
 
     cfg = config_from_args(args)
-    console = Console(stderr=True)
     argv = command_line(args)
-    summary = runner.run(cfg, argv=argv, console=console, show_progress=not args.no_progress)
-    path = report.build(cfg.out)
+    with RichProgress(Console(stderr=True), enabled=not args.no_progress) as progress:
+        summary = run(cfg, argv=argv, progress=progress)
+    path = build(cfg.out)
     print_summary(cfg.out, summary, Console())
     Console().print(f"report: {path}")
     return 0
@@ -152,9 +155,9 @@ def print_summary(out, summary, console) -> None:
     import numpy as np
     from rich.table import Table
 
-    from gfobench import report
+    from gfobench.report.data import load
 
-    data = report.load(out)
+    data = load(out)
     t = Table(title=f"gfobench run: {summary.rows} solves measured, {summary.skipped} kept, "
                     f"{summary.trajectory_rows} trajectory steps, {summary.elapsed_s:.0f} s")
     for col in ("algorithm", "solves", "verified", "median ms", "statuses",

@@ -6,7 +6,7 @@ import json
 import math
 import sys
 
-from gfobench.errors import GfobenchError
+from gfobench.errors import UsageError
 
 
 def add_parser(subparsers) -> None:
@@ -15,6 +15,11 @@ def add_parser(subparsers) -> None:
     p.add_argument("file", help="problem file (one problem or a problem set)")
     p.add_argument("--algorithm", "-a", default="liu-li", help="algorithm (see gfobench list)")
     p.add_argument("--tol", type=float, default=None, help="target accuracy in phi")
+    p.add_argument("--max-iter", type=int, default=None, help="the algorithm's iteration cap")
+    p.add_argument("--time-limit", type=float, default=None, help="seconds per solve")
+    p.add_argument("--option", "-o", action="append", default=[], metavar="KEY=VALUE",
+                   help="a solver option (see gfobench list); VALUE is read as JSON if it "
+                        "parses (1e-3, true, [1, 2]), else as a string")
     p.add_argument("--json", action="store_true", help="print one JSON object (a list for a set)")
     p.set_defaults(func=handle)
 
@@ -23,16 +28,30 @@ def _finite(v: float) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def solve_one(problem, algorithm: str, tol: float | None) -> dict:
+def parse_options(items: list[str]) -> dict:
+    """``KEY=VALUE`` pairs; VALUE as JSON where it parses, else the plain string."""
+    out: dict = {}
+    for item in items:
+        key, sep, raw = item.partition("=")
+        if not sep or not key:
+            raise UsageError(f"--option: expected KEY=VALUE, got {item!r}")
+        try:
+            value = json.loads(raw)
+        except ValueError:
+            value = raw
+        out[key.strip()] = value
+    return out
+
+
+def solve_one(problem, solver, tol: float | None, max_iter: int | None,
+              time_limit: float | None) -> dict:
     """Solve, verify (balance and cone, no reference needed) and report one problem."""
-    from gfobench import algorithms
     from gfobench.verify import verify
 
-    solver = algorithms.get(algorithm)
+    algorithm = solver.name
     problem.prepare()  # the grasp data, off the clock
-    result = solver.solve(problem, tol=tol)
-    check = verify(problem, result, None, tol=result_tol(solver, tol), maxdet=False,
-                   strict=solver.strict)
+    result = solver.solve(problem, tol=tol, max_iter=max_iter, time_limit=time_limit)
+    check = verify(problem, result, None, check_gap=False)
     x = result.x
     contacts = []
     if x is not None:
@@ -64,10 +83,6 @@ def solve_one(problem, algorithm: str, tol: float | None) -> dict:
     }
 
 
-def result_tol(solver, tol: float | None) -> float:
-    return solver.default_tol if tol is None else tol
-
-
 def _print_human(rep: dict) -> None:
     from rich.console import Console
     from rich.table import Table
@@ -95,11 +110,16 @@ def handle(args) -> int:
     from gfobench import algorithms
     from gfobench.problems.io import load_problems
 
-    algorithms.solver_class(args.algorithm)  # unknown name: one line, exit 2
-    if args.tol is not None and not (args.tol > 0 and math.isfinite(args.tol)):
-        raise GfobenchError(f"--tol must be a positive number, got {args.tol}")
+    # unknown name or option: one line, exit 2
+    solver = algorithms.get(args.algorithm, **parse_options(args.option))
+    for flag, v in (("--tol", args.tol), ("--time-limit", args.time_limit)):
+        if v is not None and not (v > 0 and math.isfinite(v)):
+            raise UsageError(f"{flag} must be a positive number, got {v}")
+    if args.max_iter is not None and args.max_iter < 1:
+        raise UsageError(f"--max-iter must be >= 1, got {args.max_iter}")
     problems = load_problems(args.file)
-    reports = [solve_one(p, args.algorithm, args.tol) for p in problems]
+    reports = [solve_one(p, solver, args.tol, args.max_iter, args.time_limit)
+               for p in problems]
     if args.json:
         out = reports[0] if len(reports) == 1 else reports
         json.dump(out, sys.stdout, indent=2)

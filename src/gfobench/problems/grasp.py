@@ -161,7 +161,7 @@ def reduce(G: np.ndarray, f_o: np.ndarray, rtol: float = 1e-10) -> Reduction:
     r = int(np.sum(S > rtol * max(S[0], 1e-300))) if S.size else 0
     x0 = Vt[:r].T @ ((U[:, :r].T @ f_o) / S[:r])
     V = Vt[r:].T.copy()
-    res = float(np.linalg.norm(G @ x0 - f_o) / max(1.0, np.linalg.norm(f_o)))
+    res = float(np.linalg.norm(G @ x0 - f_o)) / max(1.0, float(np.linalg.norm(f_o)))
     return Reduction(x0=x0, V=V, rank_G=r, balance_residual=res)
 
 

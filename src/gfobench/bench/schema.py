@@ -8,18 +8,13 @@ hold the per-iteration data behind the convergence plots.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
 import pyarrow as pa
 
-from gfobench.errors import GfobenchError
-
-
-class SchemaError(GfobenchError, ValueError):
-    """A row or table that does not match its declared schema."""
-
+from gfobench.errors import SchemaError
 
 _KINDS = {"string": str, "int64": int, "float64": float, "bool": bool, "list": list}
 _ARROW = {"string": pa.string(), "int64": pa.int64(), "float64": pa.float64(),
@@ -34,6 +29,11 @@ class Schema:
     name: str
     columns: tuple[tuple[str, str], ...]
     key: tuple[str, ...]
+    #: columns added after the first stored runs: older files without them read as this
+    defaults: Mapping[str, object] = field(default_factory=dict)
+
+    _names: tuple[str, ...] = field(init=False, repr=False, compare=False)
+    _name_set: frozenset[str] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_names", tuple(c for c, _ in self.columns))
@@ -161,8 +161,10 @@ RESULTS = Schema(
         ("cone_margin", "float64"),  # lambda_min(Q(x))
         ("seed", "int64"),  # base seed of the problem set
         ("message", "string"),  # the solver's message (why it stopped)
+        ("harness_error", "string"),  # a verifier/reference crash ("" if none): not the solver's
     ),
     key=("problem", "set", "algorithm", "settings", "repetition"),
+    defaults={"harness_error": ""},
 )
 
 TRAJECTORY = Schema(
@@ -185,8 +187,10 @@ TRAJECTORY = Schema(
         ("warm", "bool"),  # started from the previous step's forces
         ("normal_forces", "list"),  # x_n of every finger [N]
         ("x", "list"),  # the forces x (empty without a result): the next step's warm start
+        ("harness_error", "string"),  # a verifier/reference crash ("" if none)
     ),
     key=("algorithm", "settings", "step"),
+    defaults={"harness_error": ""},
 )
 
 CONVERGENCE = Schema(

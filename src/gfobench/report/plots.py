@@ -1,33 +1,50 @@
-"""The report's figures (matplotlib, Agg backend, PNG), drawn from stored tables only.
+"""The report's figures (matplotlib, PNG), drawn from stored tables only.
 
 Each function takes the stored data frames and a path, draws one figure and returns True,
-or returns False (drawing nothing) when the data it needs is not in the run.
+or returns False (drawing nothing) when the data it needs is not in the run.  Figures are
+``matplotlib.figure.Figure`` objects drawn under this module's style (``rc_context``): no
+pyplot, no backend switch and no global matplotlib state is changed.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
-import matplotlib
+import matplotlib as mpl
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
+from gfobench.report.metrics import performance_profile
 
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from gfobench.metrics import performance_profile  # noqa: E402
-
-plt.rcParams.update({"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9,
-                     "axes.grid": True, "grid.alpha": 0.3})
+STYLE: dict[Any, Any] = {"figure.dpi": 110, "savefig.dpi": 110, "font.size": 9, "axes.grid": True,
+         "grid.alpha": 0.3}
 _METADATA = {"Software": None}  # no matplotlib version in the file: stable bytes across runs
 
 
-def _save(fig, path: Path) -> bool:
+def _styled(draw: Callable[..., bool]) -> Callable[..., bool]:
+    """Run a drawing function under STYLE (rc_context restores the caller's settings)."""
+
+    @functools.wraps(draw)
+    def wrapper(*args: Any, **kwargs: Any) -> bool:
+        with mpl.rc_context(STYLE):
+            return draw(*args, **kwargs)
+
+    return wrapper
+
+
+def _subplots(*args: Any, **kwargs: Any) -> tuple[Figure, Any]:
+    figsize = kwargs.pop("figsize", None)
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
+
+
+def _save(fig: Figure, path: Path) -> bool:
     fig.tight_layout()
     fig.savefig(path, metadata=_METADATA)
-    plt.close(fig)
     return True
 
 
@@ -42,13 +59,14 @@ def _outside_legend(ax) -> None:
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
 
 
+@_styled
 def convergence_forces(conv: pd.DataFrame, path: Path) -> bool:
     """Paper Figs. 7-8(a): every finger's force components per Newton iteration."""
     if conv.empty:
         return False
     algs = list(dict.fromkeys(conv["algorithm"]))
     k = len(conv["x"].iloc[0]) // 3
-    fig, axes = plt.subplots(1, k, figsize=(3.4 * k, 3.0), sharex=True)
+    fig, axes = _subplots(1, k, figsize=(3.4 * k, 3.0), sharex=True)
     axes = np.atleast_1d(axes)
     names = ("$x_{t1}$", "$x_{t2}$", "$x_n$")
     for ai, a in enumerate(algs):
@@ -67,11 +85,12 @@ def convergence_forces(conv: pd.DataFrame, path: Path) -> bool:
     return _save(fig, path)
 
 
+@_styled
 def convergence_cost(conv: pd.DataFrame, path: Path) -> bool:
     """Paper Fig. 8(b): phi per iteration, and phi - phi_final on a log scale."""
     if conv.empty:
         return False
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8, 3.0))
+    fig, (a1, a2) = _subplots(1, 2, figsize=(8, 3.0))
     final = conv.groupby("algorithm")["objective"].min().min()
     for i, a in enumerate(dict.fromkeys(conv["algorithm"])):
         d = conv[conv["algorithm"] == a].sort_values("iteration")
@@ -87,13 +106,14 @@ def convergence_cost(conv: pd.DataFrame, path: Path) -> bool:
     return _save(fig, path)
 
 
+@_styled
 def gradient_y(path_df: pd.DataFrame, path: Path) -> bool:
     """Paper Figs. 3 and 4(a): y along Algorithm 1 on Example 1 with the paper's V."""
     if path_df.empty:
         return False
     d = path_df.sort_values("step")
     Y = np.vstack(d["y"].to_numpy())
-    fig, ax = plt.subplots(figsize=(5, 3.2))
+    fig, ax = _subplots(figsize=(5, 3.2))
     for j in range(Y.shape[1]):
         ax.plot(d["step"], Y[:, j], label=f"$y_{j + 1}$", **_style(j))
     ax.set_xlabel("step k")
@@ -103,12 +123,13 @@ def gradient_y(path_df: pd.DataFrame, path: Path) -> bool:
     return _save(fig, path)
 
 
+@_styled
 def gradient_lambda(path_df: pd.DataFrame, path: Path) -> bool:
     """Paper Fig. 4(b): lambda_min of Q~(y) along Algorithm 1."""
     if path_df.empty:
         return False
     d = path_df.sort_values("step")
-    fig, ax = plt.subplots(figsize=(5, 3.2))
+    fig, ax = _subplots(figsize=(5, 3.2))
     ax.plot(d["step"], d["lambda_min"], color="C3")
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xlabel("step k")
@@ -117,11 +138,12 @@ def gradient_lambda(path_df: pd.DataFrame, path: Path) -> bool:
     return _save(fig, path)
 
 
+@_styled
 def time_vs_fingers(res: pd.DataFrame, path: Path, algorithms: Sequence[str]) -> bool:
     """Median solve time per number of fingers, p5-p95 band, log scale."""
     if res.empty:
         return False
-    fig, ax = plt.subplots(figsize=(8.2, 4.2))
+    fig, ax = _subplots(figsize=(8.2, 4.2))
     for i, a in enumerate(algorithms):
         d = res[res["algorithm"] == a]
         if d.empty:
@@ -143,6 +165,7 @@ def time_vs_fingers(res: pd.DataFrame, path: Path, algorithms: Sequence[str]) ->
     return _save(fig, path)
 
 
+@_styled
 def profile(costs: np.ndarray, algorithms: Sequence[str], path: Path,
             dashed: Sequence[str] = ()) -> bool:
     """Dolan-More performance profile of solve time."""
@@ -153,7 +176,7 @@ def profile(costs: np.ndarray, algorithms: Sequence[str], path: Path,
         return False
     finite = prof.ratios[np.isfinite(prof.ratios)]
     tau_max = max(2.0, float(finite.max()) * 1.5) if finite.size else 10.0
-    fig, ax = plt.subplots(figsize=(8.2, 4.2))
+    fig, ax = _subplots(figsize=(8.2, 4.2))
     for i, a in enumerate(algorithms):
         taus, rhos = prof.steps(a)
         taus = np.append(taus, tau_max)
@@ -169,12 +192,13 @@ def profile(costs: np.ndarray, algorithms: Sequence[str], path: Path,
     return _save(fig, path)
 
 
+@_styled
 def trajectory_latency(traj: pd.DataFrame, path: Path, algorithms: Sequence[str],
                        deadline_s: float) -> bool:
     """Empirical distribution of the per-step latency (incl. kinematics), log scale."""
     if traj.empty:
         return False
-    fig, ax = plt.subplots(figsize=(8.2, 4.2))
+    fig, ax = _subplots(figsize=(8.2, 4.2))
     for i, a in enumerate(algorithms):
         d = np.sort(traj.loc[traj["algorithm"] == a, "latency_s"].to_numpy()) * 1e3
         if d.size == 0:
@@ -192,6 +216,7 @@ def trajectory_latency(traj: pd.DataFrame, path: Path, algorithms: Sequence[str]
     return _save(fig, path)
 
 
+@_styled
 def trajectory_forces(traj: pd.DataFrame, path: Path, algorithms: Sequence[str],
                       baselines: Sequence[str] = ()) -> bool:
     """Paper Figs. 9-11(a): every finger's optimal normal force along the trajectory, for
@@ -200,7 +225,7 @@ def trajectory_forces(traj: pd.DataFrame, path: Path, algorithms: Sequence[str],
     if traj.empty:
         return False
     k = len(traj["normal_forces"].iloc[0])
-    fig, axes = plt.subplots(1, k, figsize=(3.4 * k, 3.2), sharey=True)
+    fig, axes = _subplots(1, k, figsize=(3.4 * k, 3.2), sharey=True)
     axes = np.atleast_1d(axes)
     lo, hi = np.inf, -np.inf
     for i, a in enumerate(list(algorithms) + list(baselines)):

@@ -59,7 +59,7 @@ def test_gradient_method_from_zero_reaches_a_feasible_point_on_singular_grasps(s
     """Algorithm 1 from y(0) = 0 with the Polyak step (the paper's own start)."""
     solved = 0
     for p in singular:
-        r = algorithms.get("gradient", N=5000).solve(p)
+        r = algorithms.get("gradient").solve(p, max_iter=5000)
         assert r.status in ("optimal", "max_iter"), (p.name, r.status)
         if r.status == "optimal":
             solved += 1

@@ -1,14 +1,14 @@
 """Tolerance settings of the benchmark: one named accuracy target passed to every solver.
 
 ``tol`` is the target accuracy in phi (absolute suboptimality, conventions.md section 4);
-each algorithm maps it onto its own stopping parameters and documents the mapping in its
-module (``Solver.stopping`` or the module docstring).  ``max_iter=None`` keeps each
+each algorithm maps it onto its own stopping parameters and declares the mapping
+(``Solver.stopping``).  ``max_iter=None`` keeps each
 algorithm's own iteration cap (a Newton step and a gradient-flow step are not comparable).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from gfobench.errors import GfobenchError
 
@@ -37,8 +37,6 @@ DEFAULT_SETTINGS: tuple[str, ...] = tuple(SETTINGS)
 
 def effective(name: str, time_limit_cap: float | None = None) -> Setting:
     """The setting ``name`` with its time limit capped (``--quick`` caps it)."""
-    from dataclasses import replace
-
     s = get(name)
     if time_limit_cap is not None and time_limit_cap < s.time_limit:
         s = replace(s, time_limit=time_limit_cap)
@@ -53,26 +51,3 @@ def get(name: str) -> Setting:
         raise GfobenchError(
             f"unknown settings {name!r}; choose from {', '.join(SETTINGS)}"
         ) from None
-
-
-def stopping_doc(solver_cls: type) -> str:
-    """How an algorithm maps ``tol`` onto its own stopping rule, from its ``stopping``
-    attribute, else the "Stopping ..." paragraph of its module or class docstrings, else a
-    paragraph mentioning ``tol``, else the module docstring's first line."""
-    import sys
-
-    own = getattr(solver_cls, "stopping", None)
-    if isinstance(own, str) and own.strip():
-        return " ".join(own.split())
-    module = sys.modules.get(solver_cls.__module__)
-    docs = [getattr(module, "__doc__", None) or ""]
-    docs += [k.__doc__ or "" for k in solver_cls.__mro__ if k.__module__.startswith("gfobench")]
-    paragraphs = [" ".join(p.split()) for d in docs for p in d.split("\n\n") if p.strip()]
-    for trigger in ("Stopping", "Tolerance mapping"):
-        for i, p in enumerate(paragraphs):
-            if trigger in p:
-                text = p[p.index(trigger):]
-                if text.endswith(":") and i + 1 < len(paragraphs):
-                    text += " " + paragraphs[i + 1]
-                return text
-    return paragraphs[0] if paragraphs else ""

@@ -17,13 +17,12 @@ from gfobench.algorithms.bhm_structure import (
     balance_rows,
     vec_structure,
 )
-from gfobench.algorithms.cvxpy_maxdet import tr_inv_reference
 from gfobench.errors import GfobenchError
 from gfobench.problems.contact import Contact
 from gfobench.problems.generators import generate
 from gfobench.problems.paper import example1, experiment
 from gfobench.problems.problem import GraspProblem
-from gfobench.verify import reference_optimum
+from gfobench.reference import reference_optimum, tr_inv_reference
 
 VARIANTS = ["bhm", "bhm-liqin"]
 
@@ -123,7 +122,9 @@ def test_projection_is_onto_vec_q_of_internal_forces(generated):
 def test_liqin_offline_part_is_cached_per_contact_models():
     a, b = example1(), experiment()
     assert a.model_key == b.model_key
-    assert liqin_offline(a) is liqin_offline(b)
+    solver = algorithms.get("bhm-liqin")
+    assert solver.setup(a) is solver.setup(b)
+    assert solver.setup(a) is not algorithms.get("bhm-liqin").setup(a)  # per instance
 
 
 # -- the optima -----------------------------------------------------------------------------

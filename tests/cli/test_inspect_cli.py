@@ -9,9 +9,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gfobench.analysis import inspect_problem
 from gfobench.cli import main
 from gfobench.errors import InvalidProblem
+from gfobench.problems.analysis import inspect_problem
 from gfobench.problems.generators import generate
 from gfobench.problems.io import save_problems
 from gfobench.problems.problem import GraspProblem

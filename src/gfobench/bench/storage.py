@@ -13,24 +13,17 @@ from __future__ import annotations
 import json
 import math
 import os
-import platform
-import shlex
-import subprocess
-import sys
 import time
-from collections.abc import Iterable, Mapping, Sequence
-from datetime import UTC, datetime
-from importlib import metadata as importlib_metadata
+from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import TextIO
 
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from gfobench.errors import GfobenchError
-from gfobench.schema import Schema, SchemaError
-
-METADATA = "metadata.json"
+from gfobench.bench.schema import Schema
+from gfobench.errors import GfobenchError, SchemaError
 
 
 def _fsync_replace(tmp: Path, path: Path) -> None:
@@ -80,7 +73,8 @@ class Table:
         self._rows: dict[tuple, dict] = {}
         self._dirty = False
         self._last_flush = time.monotonic()
-        self._jf = None
+        self._jf: TextIO | None = None
+        self.filled: list[str] = []  # columns the stored file lacked (schema defaults used)
         if create:
             self.out.mkdir(parents=True, exist_ok=True)
         self._load()
@@ -93,6 +87,13 @@ class Table:
             except Exception as exc:  # pyarrow raises several types on a bad file
                 raise GfobenchError(f"{self.path}: not a readable parquet file ({exc})") from None
             try:
+                for c in self.schema.names:  # columns added since the file was written
+                    if c not in table.schema.names and c in self.schema.defaults:
+                        self.filled.append(c)
+                        table = table.append_column(c, pa.array(
+                            [self.schema.defaults[c]] * table.num_rows))
+                if set(table.schema.names) == set(self.schema.names):
+                    table = table.select(self.schema.names)
                 if table.schema.names != self.schema.names:
                     raise ValueError("other columns")
                 table = table.cast(self.schema.arrow)
@@ -104,7 +105,7 @@ class Table:
         if self.journal.exists():
             for line in self.journal.read_text().splitlines():
                 try:
-                    row = self.schema.check_row(json.loads(line))
+                    row = self.schema.check_row(self.schema.defaults | json.loads(line))
                 except (ValueError, TypeError):  # a line torn by a kill: not a measured row
                     continue
                 self._put(row)
@@ -178,88 +179,3 @@ def _jsonable(row: dict) -> dict:
     # json writes inf/nan as Infinity/NaN and reads them back; keep that explicit here
     return {k: (float(v) if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in row.items()}
-
-
-# -- run metadata ---------------------------------------------------------------------
-_PACKAGES = ("gfobench", "numpy", "scipy", "cvxpy", "clarabel", "scs", "osqp", "proxsuite",
-             "pandas", "pyarrow", "matplotlib", "rich")
-
-
-def _version(package: str) -> str | None:
-    try:
-        return importlib_metadata.version(package)
-    except importlib_metadata.PackageNotFoundError:
-        return None
-
-
-def _git_commit() -> str | None:
-    """HEAD of the checkout gfobench runs from (``-dirty`` with uncommitted changes to tracked
-    files); for an installed copy, of the current directory's checkout, if any."""
-    for where in (Path(__file__).resolve().parent, Path.cwd()):
-        try:
-            sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=where, capture_output=True,
-                                 text=True, timeout=5, check=True).stdout.strip()
-            # results/ is the run's own output: regenerating it does not make the code dirty
-            dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no",
-                                    "--", ".", ":(exclude)results"],
-                                   cwd=where, capture_output=True, text=True, timeout=5,
-                                   check=True).stdout.strip()
-        except (OSError, subprocess.SubprocessError):
-            continue
-        if sha:
-            return sha + ("-dirty" if dirty else "")
-    return None
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine() or "unknown"
-
-
-def run_metadata(argv: Sequence[str] | None, config: Mapping[str, object]) -> dict:
-    """What a report needs to say which code, machine and options produced a run."""
-    from gfobench import __version__
-
-    return {
-        "date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M:%S UTC"),
-        "command": "gfobench " + shlex.join(argv if argv is not None else sys.argv[1:]),
-        "gfobench": __version__,
-        "git_commit": _git_commit(),
-        "python": platform.python_version(),
-        "versions": {p: _version(p) for p in _PACKAGES},
-        "cpu": _cpu_model(),
-        "cpu_count": os.cpu_count(),
-        "platform": platform.platform(),
-        "config": dict(config),
-    }
-
-
-def read_metadata(out: Path) -> list[dict]:
-    """Every run recorded in ``OUT/metadata.json``, oldest first."""
-    path = Path(out) / METADATA
-    if not path.exists():
-        return []
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise GfobenchError(f"{path}: not valid JSON ({exc})") from None
-    return list(data.get("runs", []))
-
-
-def append_metadata(out: Path, meta: Mapping[str, object]) -> None:
-    """Record one run in ``OUT/metadata.json`` (atomically)."""
-    runs = read_metadata(out) + [dict(meta)]
-    write_json({"runs": runs}, Path(out) / METADATA)
-
-
-def update_last_run(out: Path, **fields: object) -> None:
-    """Amend the newest run's record (e.g. its end time and row counts)."""
-    runs = read_metadata(out)
-    if runs:
-        runs[-1].update(fields)
-        write_json({"runs": runs}, Path(out) / METADATA)

@@ -15,18 +15,11 @@ import numpy as np
 import pytest
 
 from gfobench.problems.contact import ContactModel
-from gfobench.problems.generators import (
-    MU_RANGE,
-    MU_TORSION_RANGE,
-    SETS,
-    generate,
-    quintic,
-    rng_for,
-    symmetric_targets,
-    trajectory,
-)
+from gfobench.problems.generators import SETS, generate
 from gfobench.problems.paper import EXPERIMENT_COORDS, example1, experiment
 from gfobench.problems.problem import GraspProblem
+from gfobench.problems.sampling import MU_RANGE, MU_TORSION_RANGE, rng_for
+from gfobench.problems.trajectory import quintic, symmetric_targets, trajectory
 
 FPC, PCWF, SFCE = ContactModel.FPC, ContactModel.PCWF, ContactModel.SFCE
 

@@ -10,12 +10,12 @@ import pytest
 from scipy.optimize import brentq, minimize_scalar
 
 from gfobench.algorithms import get
-from gfobench.algorithms.cvxpy_maxdet import tr_inv_reference
 from gfobench.errors import GfobenchError
 from gfobench.problems.contact import Contact, ContactModel
 from gfobench.problems.paper import example1, experiment
 from gfobench.problems.problem import GraspProblem
 from gfobench.problems.surfaces import Sphere
+from gfobench.reference import tr_inv_reference
 
 BASELINES = ("cvxpy-clarabel", "cvxpy-scs", "socp-clarabel", "qp-osqp", "qp-proxsuite")
 MU, T = 0.5, 10.0 / 3.0  # Example 1: mu and the tangential force every finger carries

@@ -11,7 +11,7 @@ import cvxpy as cp
 import numpy as np
 import pytest
 
-from gfobench.analysis import inspect_problem
+from gfobench.problems.analysis import inspect_problem
 from gfobench.problems.closure import closure_margin, force_closure
 from gfobench.problems.contact import Contact, ContactModel
 from gfobench.problems.generators import generate

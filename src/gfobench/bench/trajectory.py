@@ -21,14 +21,17 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from gfobench import storage
-from gfobench.schema import TRAJECTORY
-from gfobench.settings import Setting
+from gfobench.algorithms.base import Solver
+from gfobench.bench import storage
+from gfobench.bench.measure import Check, ReferenceCache, check, gc_paused, measure
+from gfobench.bench.schema import TRAJECTORY
+from gfobench.bench.settings import Setting
+from gfobench.problems.trajectory import Trajectory, trajectory
 
 STRIDES: tuple[int, ...] = (1, 2, 4, 5, 8, 10, 16, 20, 40, 80, 160, 400, 800)
 REFERENCE_STRIDE = 80  # every stride divides it or is a multiple of it
@@ -57,7 +60,7 @@ class Pass:
 
 @dataclass
 class TrajectoryPlan:
-    traj: object  # gfobench.problems.generators.Trajectory
+    traj: Trajectory
     setting: Setting
     table: storage.Table
     passes: list[Pass]
@@ -65,7 +68,6 @@ class TrajectoryPlan:
     budget_s: float
     rerun: bool
     reference_stride: int = REFERENCE_STRIDE
-    refs: dict[int, object] = field(default_factory=dict)
 
     @property
     def pending_steps(self) -> int:
@@ -84,11 +86,18 @@ def trajectory_setting(config) -> Setting:
     return config.setting("mid" if "mid" in config.settings else config.settings[0])
 
 
-def load_trajectory(rate_hz: float = 1000.0):
+def load_trajectory(rate_hz: float = 1000.0) -> Trajectory:
     """The rolling experiment of the ``trajectory`` set (three fingers, 8 s)."""
-    from gfobench.problems.generators import trajectory
-
     return trajectory(rate=rate_hz)
+
+
+def info(config) -> dict:
+    """What the report needs to know about the trajectory experiment (stored metadata)."""
+    traj = load_trajectory()
+    return {"budget_s": config.trajectory_budget_s, "strides": list(STRIDES),
+            "steps": len(traj), "rate_hz": rate_of(traj), "pass_cap": PASS_CAP,
+            "reference_stride": reference_stride(config), "deadline_s": DEADLINE_S,
+            "setting": trajectory_setting(config).name}
 
 
 def rate_of(traj) -> float:
@@ -130,8 +139,6 @@ def plan_trajectory(config, algs: Sequence[str], out: Path) -> TrajectoryPlan:
 def _probe_cost(plan: TrajectoryPlan, solver, stride: int) -> float:
     """Mean wall time of a warm-started step ``stride`` after a solved one, sampled along
     the trajectory (the contacts move fastest mid-way), verification included."""
-    from gfobench.runner import measure
-
     n, costs = len(plan.traj), []
     for where in PROBE_AT:
         a = min(int(where * (n - 1)), n - 1 - PROBE_STEPS * stride)
@@ -141,22 +148,20 @@ def _probe_cost(plan: TrajectoryPlan, solver, stride: int) -> float:
             t0 = time.perf_counter()
             problem = plan.traj.problem(step)
             res = measure(solver, problem, plan.setting, start=x_prev)
-            _verify(plan, problem, res, step, reference=False)
+            check(problem, res, None, plan.setting.tol)
             costs.append(time.perf_counter() - t0)
             if res.x is not None:
                 x_prev = res.x
     # the budget is about the total, so a mean; trimmed of the largest samples, which on a
     # busy machine are scheduler hiccups rather than the algorithm
-    costs = np.sort(costs)[: max(1, len(costs) - PROBE_TRIM)]
-    return float(np.mean(costs))
+    kept = np.sort(costs)[: max(1, len(costs) - PROBE_TRIM)]
+    return float(np.mean(kept))
 
 
 def _probe(plan: TrajectoryPlan, p: Pass, solver) -> None:
     """Pick the highest control rate whose steps fit the budget: probe at stride 1, jump to
     the stride that estimate asks for, and probe again there (warm starts farther apart
     cost more iterations) until the estimate fits."""
-    from gfobench.runner import measure
-
     measure(solver, plan.traj.problem(0), plan.setting)  # warm-up: caches, imports
     n = len(plan.traj)
 
@@ -173,38 +178,18 @@ def _probe(plan: TrajectoryPlan, p: Pass, solver) -> None:
     p.stride, p.step_cost_s, p.probed = STRIDES[i], cost, True
 
 
-def _verify(plan: TrajectoryPlan, problem, res, step: int, *, reference: bool):
-    from gfobench.runner import checked
-
-    if reference:
-        ref = _reference(plan, problem, step)
-        if ref is not _NO_REFERENCE:
-            return checked(problem, res, ref, plan.setting)
-    status, _, gap, balance, cone = checked(problem, res, None, plan.setting,
-                                            reference_known=False)
-    return status, False, gap, balance, cone
+def _check(plan: TrajectoryPlan, refs: ReferenceCache, problem, res, step: int) -> Check:
+    """Verified against the step's reference on the reference grid, else balance/cones."""
+    entry = refs.get(("trajectory", step), problem) if step % plan.reference_stride == 0 \
+        else None
+    c = check(problem, res, entry, plan.setting.tol)
+    return c if entry is not None else Check(c.status, False, c.gap, c.balance_residual,
+                                             c.cone_margin, c.harness_error)
 
 
-_NO_REFERENCE = object()
-
-
-def _reference(plan: TrajectoryPlan, problem, step: int):
-    """The step's reference optimum, computed once and shared by every algorithm."""
-    if step not in plan.refs:
-        from gfobench.verify import reference_optimum
-
-        try:
-            plan.refs[step] = reference_optimum(problem)
-        except Exception:
-            plan.refs[step] = _NO_REFERENCE
-    return plan.refs[step]
-
-
-def run_pass(plan: TrajectoryPlan, p: Pass, solver,
+def run_pass(plan: TrajectoryPlan, p: Pass, solver: Solver, refs: ReferenceCache,
              progress: Callable[[str, int], None] | None = None) -> int:
     """Run one algorithm along the trajectory; rows go to the plan's table."""
-    from gfobench.runner import gc_paused, measure
-
     s, traj = plan.setting, plan.traj
     rate = plan.full_rate_hz / p.stride
     x_prev = p.x_prev
@@ -220,19 +205,19 @@ def run_pass(plan: TrajectoryPlan, p: Pass, solver,
             problem = traj.problem(step)
             kin = time.perf_counter() - t0
             res = measure(solver, problem, s, start=x_prev)
-        status, verified, gap, _, _ = _verify(plan, problem, res, step,
-                                              reference=step % plan.reference_stride == 0)
+        c = _check(plan, refs, problem, res, step)
         normals = (res.x[problem.normal_index] if res.x is not None
                    else np.full(problem.k, math.nan))
         rows.append({
             "algorithm": p.algorithm, "settings": s.name, "rate_hz": float(rate),
             "step": int(step), "t": float(times[step]), "kinematics_s": float(kin),
             "setup_s": float(res.setup_s), "solve_s": float(res.solve_s),
-            "latency_s": float(kin + res.setup_s + res.solve_s), "status": status,
-            "verified": bool(verified), "iterations": int(res.iterations),
-            "objective": float(res.objective), "gap": float(gap), "warm": x_prev is not None,
+            "latency_s": float(kin + res.setup_s + res.solve_s), "status": str(c.status),
+            "verified": bool(c.verified), "iterations": int(res.iterations),
+            "objective": float(res.objective), "gap": float(c.gap), "warm": x_prev is not None,
             "normal_forces": [float(v) for v in normals],
             "x": [] if res.x is None else [float(v) for v in res.x],
+            "harness_error": c.harness_error[:500],
         })
         if res.x is not None:
             x_prev = res.x
@@ -248,20 +233,20 @@ def run_pass(plan: TrajectoryPlan, p: Pass, solver,
     return count
 
 
-def run_trajectory(plan: TrajectoryPlan, solvers: dict,
+def run_trajectory(plan: TrajectoryPlan, solvers: dict[str, Solver], refs: ReferenceCache,
                    progress: Callable[[str, int], None] | None = None) -> int:
     """Every pending pass of the plan; returns the number of rows measured."""
     count = 0
     try:
         for p in plan.passes:
             if not p.done:
-                count += run_pass(plan, p, solvers[p.algorithm], progress)
+                count += run_pass(plan, p, solvers[p.algorithm], refs, progress)
     finally:
         plan.table.close()
     return count
 
 
-def probe_all(plan: TrajectoryPlan, solvers: dict) -> None:
+def probe_all(plan: TrajectoryPlan, solvers: dict[str, Solver], refs: ReferenceCache) -> None:
     """Decide the control rate of every pending pass, and compute the reference optima
     (outside every pass's budget)."""
     pending = [p for p in plan.passes if not p.done]
@@ -270,4 +255,4 @@ def probe_all(plan: TrajectoryPlan, solvers: dict) -> None:
             _probe(plan, p, solvers[p.algorithm])
     if pending:
         for step in range(0, len(plan.traj), plan.reference_stride):
-            _reference(plan, plan.traj.problem(step), step)
+            refs.get(("trajectory", step), plan.traj.problem(step))

@@ -1,0 +1,131 @@
+"""A strictly feasible starting point, or the reason there is none: the one place where
+every solver that needs one gets it.
+
+The Liu-Li rule (Algorithm 2, step 4): a warm start if it is strictly feasible, else HTL
+phase I (18)-(20) where it is nonsingular, else (``on_singular="gradient"``) Algorithm 1;
+HTL itself stops with ``singular`` there (``on_singular="fail"``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from gfobench.algorithms.algorithm1 import min_eig_ascent
+from gfobench.algorithms.base import Deadline, Status
+from gfobench.algorithms.newton import htl_phase1
+from gfobench.problems.grasp import singular_direction
+from gfobench.problems.problem import GraspProblem
+
+OnSingular = Literal["gradient", "fail"]
+GradientStart = Literal["identity", "zero"]
+
+
+@dataclass
+class InitialPoint:
+    status: Status  # optimal (strictly feasible x found) | infeasible | singular | failed | ...
+    x: np.ndarray | None
+    y: np.ndarray | None
+    method: str  # start | phase1 | gradient | none
+    iterations: int = 0
+    message: str = ""
+    lambda_min: float | None = None  # lambda_min(Q~(y)) at the end of Algorithm 1
+
+
+def warm_start(problem: GraspProblem, start: np.ndarray | None) -> np.ndarray | None:
+    """y of ``start`` projected onto G x = f_o, if that point is strictly feasible."""
+    if start is None:
+        return None
+    start = np.asarray(start, float)
+    if start.shape != (problem.n,) or not np.all(np.isfinite(start)):
+        return None
+    y = problem.V.T @ (start - problem.x0)
+    return y if problem.min_eig(problem.x0 + problem.V @ y) > 0 else None
+
+
+def infeasible_balance(problem: GraspProblem) -> InitialPoint | None:
+    """An ``infeasible`` InitialPoint when G x = f_o has no solution (or no freedom left)."""
+    if not problem.balance_feasible:
+        return InitialPoint(Status.INFEASIBLE, None, None, "none", 0,
+                            f"G x = f_o has no solution (rank G = {problem.rank_G}, "
+                            f"residual {problem.reduction.balance_residual:.2e})")
+    if problem.V.shape[1] == 0 and problem.min_eig(problem.x0) <= 0:
+        return InitialPoint(Status.INFEASIBLE, None, None, "none", 0,
+                            "no internal forces and the unique x0 is not inside the cones")
+    return None
+
+
+def _phase1(problem: GraspProblem, deadline: Deadline | None, max_iter: int) -> InitialPoint:
+    ph = htl_phase1(problem.lmi, problem.x0, problem.V, max_iter=max_iter, deadline=deadline)
+    x = problem.x0 + problem.V @ ph.y if ph.status == Status.OPTIMAL else None
+    return InitialPoint(Status(ph.status), x, ph.y, "phase1", ph.iterations, ph.message)
+
+
+def gradient_point(
+    problem: GraspProblem,
+    y0: np.ndarray | None,
+    *,
+    h: float | None = None,
+    delta: float = 1e-9,
+    max_iter: int = 500,
+    deadline: Deadline | None = None,
+    label: str = "",
+) -> InitialPoint:
+    """Algorithm 1 from ``y0`` (None: y = 0).  When it stalls on a nonsingular grasp, HTL
+    phase I decides whether the grasp is infeasible (lambda_min(Q~) is concave, so a stall
+    suggests it; only phase I certifies it)."""
+    gr = min_eig_ascent(problem.lmi, problem.x0, problem.V, y0, h=h, delta=delta, N=max_iter,
+                        deadline=deadline)
+    prefix = f"gradient method from y(0) = {label}: " if label else ""
+    if gr.status == Status.OPTIMAL:
+        return InitialPoint(Status.OPTIMAL, problem.x0 + problem.V @ gr.y, gr.y, "gradient",
+                            gr.iterations, prefix + gr.message, gr.lam)
+    status, msg = Status(gr.status), prefix + gr.message
+    if not problem.singular:
+        ph = htl_phase1(problem.lmi, problem.x0, problem.V, deadline=deadline)
+        if ph.status == Status.INFEASIBLE:
+            status, msg = Status.INFEASIBLE, f"{msg}; certified by phase I: {ph.message}"
+    return InitialPoint(status, None, gr.y, "gradient", gr.iterations, msg, gr.lam)
+
+
+def initial_point(
+    problem: GraspProblem,
+    start: np.ndarray | None = None,
+    *,
+    on_singular: OnSingular = "gradient",
+    max_iter: int = 500,
+    deadline: Deadline | None = None,
+    h: float | None = None,
+    gradient_start: GradientStart = "identity",
+) -> InitialPoint:
+    """A strictly feasible x (Q(x) > 0, G x = f_o), or a status saying why there is none.
+
+    Where phase I is singular, ``on_singular="fail"`` returns ``singular`` (HTL);
+    ``"gradient"`` runs Algorithm 1 from ``gradient_start``: ``"identity"`` (default) takes
+    y(0) on the direction y_I with Q(V y_I) = I that the rank test finds, scaled so that
+    Q~(y(0)) > 0 - the ascent then needs no step; ``"zero"`` is the paper's y(0) = 0
+    (Example 2), which on hard grasps needs hundreds of steps.
+    """
+    bad = infeasible_balance(problem)
+    if bad is not None:
+        return bad
+    y = warm_start(problem, start)
+    if y is not None:
+        return InitialPoint(Status.OPTIMAL, problem.x0 + problem.V @ y, y, "start", 0,
+                            "warm start")
+    y_I = singular_direction(problem.lmi, problem.V)  # Algorithm 2 step 4: the rank test
+    if y_I is None:
+        return _phase1(problem, deadline, max_iter)
+    if on_singular == "fail":
+        return InitialPoint(Status.SINGULAR, None, None, "phase1", 0,
+                            "rank [vec G~1 ... vec G~m vec I] < m + 1: phase I is singular")
+    y0 = None
+    if gradient_start == "identity":
+        lam0 = problem.min_eig(problem.x0)
+        y0 = (-lam0 + 0.1 * abs(lam0)) * y_I  # Q~(y0) = G~0 + (0.1|lam0| - lam0) I > 0
+    ip = gradient_point(problem, y0, h=h, max_iter=max_iter, deadline=deadline,
+                        label=gradient_start)
+    ip.message = "singular phase I, " + ip.message
+    return ip

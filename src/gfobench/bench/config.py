@@ -1,0 +1,40 @@
+"""What a run measures: the grid's configuration (stored in the run metadata)."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+from gfobench.bench.settings import DEFAULT_SETTINGS, Setting
+from gfobench.bench.settings import effective as effective_setting
+
+GRID_SETS: tuple[str, ...] = ("paper", "random", "singular", "infeasible")
+ALL_SETS: tuple[str, ...] = GRID_SETS + ("trajectory",)
+#: algorithms whose per-iteration forces make the convergence plots (paper Figs. 7-8)
+CONVERGENCE_ALGORITHMS: tuple[str, ...] = ("htl", "liu-li")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything that decides what a run measures (stored in the run metadata)."""
+
+    sets: tuple[str, ...] = ALL_SETS
+    algorithms: tuple[str, ...] = ()  # empty: every registered algorithm
+    fingers: tuple[int, ...] = (2, 3, 4, 5, 6)
+    count: int = 10  # problems per set and number of fingers
+    repeat: int = 5
+    settings: tuple[str, ...] = DEFAULT_SETTINGS
+    seed: int = 0
+    out: str = "results"
+    rerun: bool = False
+    warmup: int = 1
+    #: trajectory experiment: wall-clock budget per algorithm pass (sets its control rate)
+    trajectory_budget_s: float = 12.0
+    time_limit_cap: float | None = None  # caps every setting's time limit (--quick)
+    quick: bool = False
+
+    def setting(self, name: str) -> Setting:
+        """The tolerance setting as this run uses it."""
+        return effective_setting(name, self.time_limit_cap)
+
+    def to_dict(self) -> dict:
+        return asdict(self)

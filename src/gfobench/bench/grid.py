@@ -1,0 +1,178 @@
+"""The benchmark grid: problem sets x algorithms x tolerance settings x repetitions.
+
+One row per solve in ``OUT/results.parquet`` (schema ``gfobench.bench.schema.RESULTS``).
+Per (problem, algorithm, settings): one warm-up solve that is not recorded (it fills the
+solver's off-line cache and the problem's lazily computed grasp data), then ``repeat``
+timed solves (one when the warm-up took longer than ``SLOW_S``).  The clock is the solver
+harness's (``SolveResult.setup_s + solve_s``): building the problem and verifying the
+result are outside it.  The reference optimum is computed once per problem.  A solve that
+fails or raises is a row with its status; the run goes on.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from gfobench.algorithms.base import Solver, SolveResult
+from gfobench.bench import storage
+from gfobench.bench.config import RunConfig
+from gfobench.bench.measure import ReferenceCache, check, measure
+from gfobench.bench.settings import Setting
+from gfobench.problems.generators import generate
+from gfobench.problems.problem import GraspProblem
+
+#: a solve whose warm-up takes longer than this [s] is timed once, not ``repeat`` times:
+#: its run-to-run noise is small against its length, and the run must fit its budget
+SLOW_S = 0.2
+
+#: (description, units of work done since the last call)
+Progress = Callable[[str, int], None]
+
+
+@dataclass
+class Case:
+    """One problem of the grid."""
+
+    set: str
+    name: str
+    problem: GraspProblem
+    seed: int
+
+
+@dataclass
+class RunSummary:
+    rows: int = 0  # rows measured by this run
+    skipped: int = 0  # rows already stored and not rerun
+    trajectory_rows: int = 0
+    statuses: dict[str, Counter] = field(default_factory=dict)  # algorithm -> status counts
+    elapsed_s: float = 0.0
+
+
+def set_fingers(set_name: str, fingers: Sequence[int]) -> tuple[int, ...]:
+    """The finger counts a set is generated with (singular grasps need 3 or more)."""
+    low = 3 if set_name == "singular" else 2
+    return tuple(k for k in fingers if k >= low)
+
+
+def build_cases(config: RunConfig) -> list[Case]:
+    """The grid's problems: ``count`` per set and number of fingers (the paper set: both
+    of the paper's grasps)."""
+    cases: list[Case] = []
+    for s in config.sets:
+        if s == "trajectory":
+            continue
+        if s == "paper":
+            problems = generate("paper", None, config.seed)
+        else:
+            fingers = set_fingers(s, config.fingers)
+            if not fingers:
+                continue
+            problems = generate(s, config.count * len(fingers), config.seed, fingers=fingers)
+        seen: Counter = Counter()
+        for p in problems:
+            name = p.name if not seen[p.name] else f"{p.name}#{seen[p.name]}"
+            seen[p.name] += 1
+            cases.append(Case(s, name, p, config.seed))
+    return cases
+
+
+def result_row(case: Case, algorithm: str, setting: Setting, repetition: int,
+               result: SolveResult, refs: ReferenceCache) -> dict:
+    c = check(case.problem, result, refs.get((case.set, case.name), case.problem), setting.tol)
+    return {
+        "problem": case.name,
+        "set": case.set,
+        "fingers": case.problem.k,
+        "models": ",".join(m.value for m in case.problem.models),
+        "algorithm": algorithm,
+        "settings": setting.name,
+        "repetition": repetition,
+        "status": str(c.status),
+        "verified": c.verified,
+        "iterations": int(result.iterations),
+        "time_s": float(result.setup_s + result.solve_s),
+        "setup_s": float(result.setup_s),
+        "solve_s": float(result.solve_s),
+        "objective": float(result.objective),
+        "gap": float(c.gap),
+        "balance_residual": float(c.balance_residual),
+        "cone_margin": float(c.cone_margin),
+        "seed": int(case.seed),
+        "message": str(result.message)[:500],
+        "harness_error": c.harness_error[:500],
+    }
+
+
+def slow_tasks(table: storage.Table) -> set[tuple]:
+    """(problem, set, algorithm, settings) whose stored first repetition was slow: they are
+    timed once (see ``SLOW_S``)."""
+    return {(r["problem"], r["set"], r["algorithm"], r["settings"]) for r in table.rows()
+            if r["repetition"] == 0 and r["time_s"] > SLOW_S}
+
+
+Task = tuple[str, Setting, Case, list[int]]
+
+
+def grid_tasks(cases: Sequence[Case], algs: Sequence[str], settings: Sequence[Setting],
+               repeat: int, done: set[tuple], slow: set[tuple] | frozenset = frozenset()
+               ) -> list[Task]:
+    """(algorithm, setting, case, repetitions still to measure), algorithm-major."""
+    tasks = []
+    for a in algs:
+        for s in settings:
+            for c in cases:
+                if (c.name, c.set, a, s.name) in slow:
+                    continue
+                todo = [r for r in range(repeat)
+                        if (c.name, c.set, a, s.name, r) not in done]
+                if todo:
+                    tasks.append((a, s, c, todo))
+    return tasks
+
+
+def grid_keys(config: RunConfig, cases: Sequence[Case], algs: Sequence[str]) -> set[tuple]:
+    return {(c.name, c.set, a, s, r) for a in algs for s in config.settings for c in cases
+            for r in range(config.repeat)}
+
+
+def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
+             algs: Sequence[str], solvers: dict[str, Solver], refs: ReferenceCache, *,
+             progress: Progress | None = None, summary: RunSummary | None = None
+             ) -> RunSummary:
+    """Measure every missing row of the grid and add it to ``table``."""
+    summary = summary or RunSummary()
+    settings = [config.setting(s) for s in config.settings]
+    keys = grid_keys(config, cases, algs)
+    if config.rerun:
+        table.discard(keys)
+    tasks = grid_tasks(cases, algs, settings, config.repeat, table.keys(), slow_tasks(table))
+    summary.skipped += len(table.keys() & keys)
+    for a, s, case, reps in tasks:
+        solver = solvers[a]
+        refs.get((case.set, case.name), case.problem)  # off every clock
+        case.problem.prepare()  # grasp data off the clock
+        t0 = time.perf_counter()
+        for _ in range(config.warmup):
+            measure(solver, case.problem, s)
+        if config.warmup and time.perf_counter() - t0 > SLOW_S * config.warmup:
+            if progress:
+                progress(f"{a} [{s.name}] {case.set}", len([r for r in reps if r > 0]))
+            reps = [r for r in reps if r == 0]  # a slow solve is timed once
+        for r in reps:
+            row = result_row(case, a, s, r, measure(solver, case.problem, s), refs)
+            table.add([row])  # journaled at once: a kill loses no measured row
+            summary.rows += 1
+            summary.statuses.setdefault(a, Counter())[row["status"]] += 1
+            if progress:
+                progress(f"{a} [{s.name}] {case.set}", 1)
+    return summary
+
+
+def count_grid_solves(config: RunConfig, cases: Sequence[Case], algs: Sequence[str],
+                      table: storage.Table) -> int:
+    settings = [config.setting(s) for s in config.settings]
+    done, slow = (set(), set()) if config.rerun else (table.keys(), slow_tasks(table))
+    return sum(len(t[3]) for t in grid_tasks(cases, algs, settings, config.repeat, done, slow))

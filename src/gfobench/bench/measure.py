@@ -1,0 +1,106 @@
+"""One measurement: a timed solve with the garbage collector paused, and its check against
+the independent verifier and the reference optimum (computed once per problem).
+
+A crash of the verifier or the reference is a harness fault: it is recorded in its own
+field (``Check.harness_error``), never as the algorithm's status.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+from gfobench.algorithms.base import Solver, SolveResult, Status
+from gfobench.bench.settings import Setting
+from gfobench.problems.problem import GraspProblem
+from gfobench.reference import Reference, reference_optimum
+from gfobench.verify import verify
+
+
+@contextmanager
+def gc_paused() -> Iterator[None]:
+    """The cyclic garbage collector off while a step is timed (as ``timeit`` does): a full
+    collection of the run's growing heap costs ~150 ms and would land on a random step."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
+def measure(solver: Solver, problem: GraspProblem, setting: Setting, *,
+            start=None) -> SolveResult:
+    """One timed solve; an exception (which the harness should already catch) becomes a
+    ``failed`` SolveResult."""
+    try:
+        with gc_paused():
+            return solver.solve(problem, start=start, tol=setting.tol,
+                                max_iter=setting.max_iter, time_limit=setting.time_limit)
+    except Exception as exc:
+        return SolveResult(solver.name, Status.FAILED, None,
+                           message=f"{type(exc).__name__}: {exc}")
+
+
+@dataclass
+class ReferenceEntry:
+    """A problem's reference optimum: ``known`` False when computing it crashed."""
+
+    reference: Reference | None
+    known: bool
+    error: str = ""
+
+
+class ReferenceCache:
+    """Reference optima computed once per key (a problem name, a trajectory step) and shared
+    by every algorithm; a crash is remembered as ``known=False`` with its message."""
+
+    def __init__(self) -> None:
+        self._entries: dict[object, ReferenceEntry] = {}
+
+    def get(self, key: object, problem: GraspProblem) -> ReferenceEntry:
+        entry = self._entries.get(key)
+        if entry is None:
+            try:
+                entry = ReferenceEntry(reference_optimum(problem), True)
+            except Exception as exc:  # a reference that fails: rows say so, the run goes on
+                entry = ReferenceEntry(None, False, f"{type(exc).__name__}: {exc}")
+            self._entries[key] = entry
+        return entry
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._entries
+
+
+@dataclass(frozen=True)
+class Check:
+    """What the benchmark stores about one result."""
+
+    status: str  # the result's status, or "wrong"
+    verified: bool
+    gap: float  # nan without a reference or without x
+    balance_residual: float
+    cone_margin: float
+    harness_error: str = ""  # a verifier or reference crash (not the algorithm's fault)
+
+
+def check(problem: GraspProblem, result: SolveResult, entry: ReferenceEntry | None,
+          tol: float) -> Check:
+    """The verified status of ``result``; ``entry`` None: no reference for this problem
+    (balance and cones only, never "verified")."""
+    harness = "" if entry is None or entry.known else f"reference: {entry.error}"
+    try:
+        if entry is None or not entry.known:
+            v = verify(problem, result, None, tol=tol, check_gap=False)
+            return Check(result.status, False, math.nan, v.balance_residual, v.cone_margin,
+                         harness)
+        v = verify(problem, result, entry.reference, tol=tol)
+    except Exception as exc:
+        return Check(result.status, False, math.nan, math.inf, -math.inf,
+                     f"verification raised {type(exc).__name__}: {exc}")
+    gap = v.gap if entry.reference is not None and result.x is not None else math.nan
+    return Check(v.status, bool(v.verified), gap, v.balance_residual, v.cone_margin)

@@ -1,0 +1,122 @@
+"""The whole run: the grid, the trajectory experiment and the plot data, stored in
+``config.out``; progress goes to a callback (the CLI draws it).  The report is built
+separately (``gfobench.report.build``)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
+from typing import Protocol
+
+from gfobench import algorithms
+from gfobench.algorithms.base import Solver
+from gfobench.bench import storage
+from gfobench.bench.config import ALL_SETS, RunConfig
+from gfobench.bench.convergence import collect_convergence
+from gfobench.bench.grid import RunSummary, build_cases, count_grid_solves, run_grid
+from gfobench.bench.measure import ReferenceCache
+from gfobench.bench.metadata import append_metadata, run_metadata, update_last_run
+from gfobench.bench.schema import RESULTS
+from gfobench.bench.trajectory import TrajectoryPlan, plan_trajectory, probe_all, run_trajectory
+from gfobench.bench.trajectory import info as trajectory_info
+from gfobench.errors import GfobenchError, UnknownAlgorithm
+
+
+class ProgressSink(Protocol):
+    """Where a run reports progress: ``start(total)`` once the work is known, then
+    ``update(description, advance)`` as it is done."""
+
+    def start(self, total: int) -> None: ...
+
+    def update(self, description: str, advance: int = 0) -> None: ...
+
+
+class NoProgress:
+    def start(self, total: int) -> None:
+        pass
+
+    def update(self, description: str, advance: int = 0) -> None:
+        pass
+
+
+def resolve_algorithms(names: Sequence[str]) -> list[str]:
+    """The grid's algorithms: ``names`` (checked, deduplicated), or every registered one."""
+    if not names:
+        return algorithms.available()
+    out: list[str] = []
+    for a in names:
+        if a not in algorithms.available():
+            raise UnknownAlgorithm(
+                f"unknown algorithm {a!r}; available: {', '.join(algorithms.available())}")
+        if a not in out:
+            out.append(a)
+    return out
+
+
+def algorithm_info(name: str) -> dict:
+    """What the report says about an algorithm (stored with the run)."""
+    cls = algorithms.solver_class(name)
+    solver = cls()
+    return {"description": cls.description, "stopping": cls.stopping,
+            "maxdet": bool(solver.maxdet), "strict": bool(solver.strict),
+            "exact_cones": bool(solver.exact_cones), "warm_start": str(cls.warm_start),
+            "default_max_iter": int(cls.default_max_iter)}
+
+
+def make_solver(name: str) -> Solver:
+    """A solver that does not record per-iterate forces (history is not needed here)."""
+    return algorithms.get(name, record=False)
+
+
+def run(config: RunConfig, *, argv: Sequence[str] | None = None,
+        progress: ProgressSink | None = None) -> RunSummary:
+    """Measure everything ``config`` asks for that ``config.out`` does not hold yet."""
+    progress = progress or NoProgress()
+    t_start = time.perf_counter()
+    out = Path(config.out)
+    out.mkdir(parents=True, exist_ok=True)
+    for s in config.sets:
+        if s not in ALL_SETS:
+            raise GfobenchError(f"unknown problem set {s!r}; choose from {', '.join(ALL_SETS)}")
+    for s in config.settings:
+        config.setting(s)
+    algs = resolve_algorithms(config.algorithms)
+    append_metadata(out, run_metadata(argv, config.to_dict()) | {
+        "algorithms": {a: algorithm_info(a) for a in algs},
+        "settings": {s: asdict(config.setting(s)) for s in config.settings},
+        "trajectory": trajectory_info(config) if "trajectory" in config.sets else None})
+    solvers = {a: make_solver(a) for a in algs}
+    cases = build_cases(config)
+    refs = ReferenceCache()
+    table = storage.Table(out, RESULTS)
+    summary = RunSummary()
+    plan: TrajectoryPlan | None = None
+    finished = False
+    try:
+        if "trajectory" in config.sets:
+            progress.update("trajectory: probing control rates")
+            plan = plan_trajectory(config, algs, out)
+            probe_all(plan, solvers, refs)
+        total = count_grid_solves(config, cases, algs, table) + (
+            plan.pending_steps if plan else 0)
+        progress.start(max(total, 1))
+        run_grid(config, table, cases, algs, solvers, refs, progress=progress.update,
+                 summary=summary)
+        table.flush()
+        if plan is not None:
+            summary.trajectory_rows = run_trajectory(plan, solvers, refs,
+                                                     progress=progress.update)
+        progress.update("convergence data")
+        collect_convergence(out, algs, config.rerun)
+        progress.update("done")
+        finished = True
+    finally:
+        table.close()
+        if plan is not None:
+            plan.table.close()
+        summary.elapsed_s = time.perf_counter() - t_start
+        update_last_run(out, finished=finished, elapsed_s=round(summary.elapsed_s, 1),
+                        rows=summary.rows, trajectory_rows=summary.trajectory_rows)
+    return summary

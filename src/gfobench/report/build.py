@@ -1,0 +1,60 @@
+"""``OUT/report.md`` and its figures, rebuilt from the stored tables and metadata alone.
+
+Nothing here runs a solver: the report of a directory depends only on the files in it, so
+``gfobench report OUT`` reproduces the report a run wrote, byte for byte.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+from gfobench.report.about import columns_section, metadata_section, settings_section
+from gfobench.report.data import Stored, load
+from gfobench.report.figures import figures
+from gfobench.report.results import finger_tables, status_tables, table_i, trajectory_section
+
+REPORT = "report.md"
+
+
+def render(data: Stored, figs: Sequence[tuple[str, str]]) -> str:
+    res = data.results
+    n_prob = res.groupby(["set", "problem"]).ngroups if len(res) else 0
+    intro = (
+        "Built by `gfobench report` from the stored results in this directory: "
+        f"{len(res)} timed solves of {n_prob} problems by {len(data.algorithms())} "
+        f"algorithms, and {len(data.trajectory)} trajectory steps.  Every result was checked "
+        "independently (balance, friction cones, gap to a reference optimum); a claim that "
+        "fails the check is counted as `wrong`, never as a success."
+    )
+    sections = [
+        "# gfobench report", "", intro, "",
+        table_i(data) if len(data.trajectory) else "## Table I\n\nNo trajectory in this run.",
+        "", trajectory_section(data),
+        "", finger_tables(data),
+        "", status_tables(data),
+        "", "## Figures", "",
+        "\n\n".join(f"![{cap}]({name})\n\n*{cap}*" for name, cap in figs) or "No figures.",
+        "", settings_section(data),
+        "", metadata_section(data),
+        "", columns_section(data), "",
+    ]
+    text = "\n".join(sections)
+    while "\n\n\n" in text:
+        text = text.replace("\n\n\n", "\n\n")
+    return text
+
+
+def build(out: Path) -> Path:
+    """Rebuild ``OUT/report.md`` and its PNG figures from the stored data."""
+    out = Path(out)
+    data = load(out)
+    figs = figures(data, out)
+    path = out / REPORT
+    tmp = out / f".{REPORT}.tmp"
+    tmp.write_text(render(data, figs))
+    tmp.replace(path)
+    return path
+
+
+__all__ = ["build", "load", "render", "Stored"]

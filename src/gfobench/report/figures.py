@@ -1,0 +1,60 @@
+"""The report's figures: which plots the data allows, and their captions."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from gfobench.report import plots
+from gfobench.report.data import FINGER_SETS, Stored, primary_setting, profile_costs
+
+
+def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
+    """Draw every figure the data allows; (file name, caption) of each."""
+    algs = data.algorithms()
+    info = data.algorithm_info()
+    res, traj = data.results, data.trajectory
+    setting = primary_setting(data)
+    made: list[tuple[str, str]] = []
+
+    def add(name: str, ok: bool, caption: str) -> None:
+        if ok:
+            made.append((name, caption))
+
+    conv = data.convergence[data.convergence["problem"] == "experiment"]
+    add("convergence_forces.png", plots.convergence_forces(conv, out / "convergence_forces.png"),
+        "Contact forces per Newton iteration on the experiment grasp (paper Figs. 7-8a); "
+        "solid: " + ", dashed: ".join(dict.fromkeys(conv["algorithm"])) + ".")
+    add("convergence_cost.png", plots.convergence_cost(conv, out / "convergence_cost.png"),
+        "The cost phi per iteration on the experiment grasp and its distance to the optimum "
+        "(paper Fig. 8b).")
+    gp = data.gradient_path
+    add("gradient_y.png", plots.gradient_y(gp, out / "gradient_y.png"),
+        "Algorithm 1 (gradient method, h = 5) from y = 0 on Example 1 with the paper's V: "
+        "y per step (paper Figs. 3 and 4a).")
+    add("gradient_lambda.png", plots.gradient_lambda(gp, out / "gradient_lambda.png"),
+        "lambda_min(Q~(y)) along Algorithm 1 on Example 1 (paper Fig. 4b).")
+    rs = res[(res["settings"] == setting) & res["set"].isin(FINGER_SETS)]
+    add("time_vs_fingers.png", plots.time_vs_fingers(rs, out / "time_vs_fingers.png", algs),
+        f"Time per solve against the number of fingers, setting `{setting}`, random grasps: "
+        "median over every solve, band p5-p95; log scale.")
+    costs, names = profile_costs(res[res["settings"] == setting], algs)
+    dashed = [a for a in names if not info.get(a, {}).get("maxdet", True)]
+    add("performance_profile.png",
+        plots.profile(costs, names, out / "performance_profile.png", dashed),
+        f"Dolan-More performance profile of the solve time over every problem of the grid, "
+        f"setting `{setting}`: rho(tau) is the share of problems an algorithm solves "
+        "(verified) within tau times the fastest verified algorithm.  Dashed: algorithms "
+        "that do not minimize phi (their success means a verified feasible point).")
+    add("trajectory_latency.png",
+        plots.trajectory_latency(traj, out / "trajectory_latency.png", algs, data.deadline_s),
+        "Distribution of the per-step latency along the trajectory, kinematics included "
+        "(empirical CDF; the dotted line is the 1 kHz deadline).")
+    maxdet = data.maxdet()
+    baselines = data.baselines()
+    add("trajectory_forces.png",
+        plots.trajectory_forces(traj, out / "trajectory_forces.png", maxdet, baselines),
+        "Optimal normal force of each finger along the trajectory (paper Figs. 9-11a): the "
+        "max-det algorithms (solid) coincide; dashed: baselines that minimize other costs "
+        "(" + ", ".join(baselines) + ").  The feasible points of htl-phase1 and gradient "
+        "are not drawn.")
+    return made

@@ -1,0 +1,149 @@
+"""The grid under interruption: resume, rerun, a KeyboardInterrupt and a SIGKILL lose and
+duplicate nothing; an interrupted trajectory pass resumes where it stopped."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+
+from gfobench.bench import grid, storage, trajectory
+from gfobench.bench.config import RunConfig
+from gfobench.bench.metadata import read_metadata
+from gfobench.bench.orchestrate import run
+from gfobench.bench.schema import RESULTS, TRAJECTORY
+
+SMALL = dict(sets=("paper",), algorithms=("htl", "socp-clarabel"), repeat=2,
+             settings=("mid",))
+
+
+def _keys(df: pd.DataFrame) -> list[tuple]:
+    return [tuple(r) for r in df[list(RESULTS.key)].itertuples(index=False)]
+
+
+def test_resume_skips_completed_rows_and_rerun_measures_again(tmp_path):
+    cfg = RunConfig(out=str(tmp_path), **SMALL)
+    first = run(cfg)
+    assert first.rows == 2 * 2 * 2 and first.skipped == 0
+    df1 = storage.read_table(tmp_path, RESULTS)
+    again = run(cfg)
+    assert again.rows == 0 and again.skipped == 8
+    pd.testing.assert_frame_equal(storage.read_table(tmp_path, RESULTS), df1)
+    more = run(RunConfig(out=str(tmp_path), **(SMALL | {"repeat": 3})))
+    assert more.rows == 4  # only the new repetition
+    rerun = run(RunConfig(out=str(tmp_path), rerun=True, **SMALL))
+    assert rerun.rows == 8
+    df = storage.read_table(tmp_path, RESULTS)
+    assert len(df) == 12 and len(set(_keys(df))) == 12
+    assert len(read_metadata(tmp_path)) == 4
+
+
+def test_an_interrupted_run_keeps_every_measured_row(tmp_path, monkeypatch):
+    measured: list = []
+    real = grid.measure
+
+    def flaky(solver, problem, setting, **kw):
+        if len(measured) == 5:
+            raise KeyboardInterrupt
+        res = real(solver, problem, setting, **kw)
+        measured.append(res)
+        return res
+
+    monkeypatch.setattr(grid, "measure", flaky)
+    cfg = RunConfig(out=str(tmp_path), **SMALL)
+    with pytest.raises(KeyboardInterrupt):
+        run(cfg)
+    kept = storage.read_table(tmp_path, RESULTS)
+    # 5 solves: warm-up + 2 rows, warm-up + 1 row -> 3 rows measured, 3 kept
+    assert len(kept) == 3
+    assert read_metadata(tmp_path)[-1]["finished"] is False
+    monkeypatch.setattr(grid, "measure", real)
+    run(cfg)
+    df = storage.read_table(tmp_path, RESULTS)
+    assert len(df) == 8 and len(set(_keys(df))) == 8
+    merged = kept.merge(df, on=list(RESULTS.key), suffixes=("", "_after"))
+    assert (merged["time_s"] == merged["time_s_after"]).all()  # measured once, kept
+
+
+def test_an_interrupted_trajectory_pass_resumes_where_it_stopped(tmp_path, monkeypatch):
+    cfg = RunConfig(out=str(tmp_path), sets=("trajectory",), algorithms=("htl",),
+                           settings=("mid",), trajectory_budget_s=0.3, quick=True)
+    calls: list = []
+    real = trajectory.measure
+
+    def flaky(*a, **k):
+        calls.append(1)
+        if len(calls) == 150:
+            raise KeyboardInterrupt
+        return real(*a, **k)
+
+    monkeypatch.setattr(trajectory, "measure", flaky)
+    with pytest.raises(KeyboardInterrupt):
+        run(cfg)
+    kept = storage.read_table(tmp_path, TRAJECTORY)
+    assert len(kept) > 50
+    monkeypatch.undo()
+    run(cfg)
+    df = storage.read_table(tmp_path, TRAJECTORY).sort_values("step")
+    stride = round(1000 / df["rate_hz"].iloc[0])
+    assert df["step"].tolist() == list(range(0, 8001, stride))
+    merged = kept.merge(df, on=list(TRAJECTORY.key), suffixes=("", "_after"))
+    assert len(merged) == len(kept) and (merged["latency_s"] == merged["latency_s_after"]).all()
+    assert df["warm"].sum() == len(df) - 1  # only the first step is cold, resume included
+
+
+
+_CHILD = """
+import sys
+from gfobench.bench.config import RunConfig
+from gfobench.bench.orchestrate import run
+cfg = RunConfig(out=sys.argv[1], sets=("paper", "random"), fingers=(3,), count=2,
+                       algorithms=("htl", "socp-clarabel", "cvxpy-clarabel"), repeat=3,
+                       settings=("mid",))
+run(cfg)
+"""
+
+
+def test_a_killed_run_loses_nothing_and_resumes_without_duplicates(tmp_path):
+    journal = tmp_path / ".results.journal.jsonl"
+    proc = subprocess.Popen([sys.executable, "-c", _CHILD, str(tmp_path)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        t_end = time.monotonic() + 60
+        while time.monotonic() < t_end and proc.poll() is None:
+            if journal.exists() and journal.read_text().count("\n") >= 6:
+                break
+            time.sleep(0.02)
+        assert proc.poll() is None, "the run ended before it could be killed"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    lines = journal.read_text().splitlines() if journal.exists() else []
+    journaled = {json.loads(x)["problem"] + "/" + json.loads(x)["algorithm"]
+                 + "/" + str(json.loads(x)["repetition"]) for x in lines if x.endswith("}")}
+    kept = storage.read_table(tmp_path, RESULTS)
+    kept_ids = {f"{p}/{a}/{r}" for p, a, r in zip(kept["problem"], kept["algorithm"],
+                                                kept["repetition"], strict=True)}
+    assert len(kept) >= 6 and journaled <= kept_ids
+    cfg = RunConfig(out=str(tmp_path), sets=("paper", "random"), fingers=(3,),
+                           count=2, algorithms=("htl", "socp-clarabel", "cvxpy-clarabel"),
+                           repeat=3, settings=("mid",))
+    summary = run(cfg)
+    df = storage.read_table(tmp_path, RESULTS)
+    assert summary.skipped == len(kept)
+    assert len(df) == 4 * 3 * 3 and len(set(_keys(df))) == len(df)
+
+
+# -- end to end: gfobench run, gfobench report ------------------------------------------
+E2E = ["--sets", "paper", "random", "singular", "infeasible", "trajectory", "--fingers", "3",
+       "--count", "1", "--repeat", "2", "--settings", "mid", "--algorithms", "liu-li", "htl",
+       "gradient", "cvxpy-clarabel", "socp-clarabel", "--trajectory-budget", "0.2",
+       "--no-progress"]

@@ -1,0 +1,101 @@
+"""The house rules: one direction of imports (problems <- algorithms <- judges <- bench <-
+report <- CLI), no cycle, nothing importing the public API from inside, no file over ~350
+lines."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src" / "gfobench"
+#: a module may import from its own layer and the ones before it
+LAYERS = [
+    {"gfobench.errors", "gfobench.version"},
+    {"gfobench.problems", "gfobench.kernels"},
+    {"gfobench.algorithms"},
+    {"gfobench.reference", "gfobench.verify", "gfobench.certificate"},
+    {"gfobench.bench"},
+    {"gfobench.report"},
+    {"gfobench.commands", "gfobench.cli"},
+]
+MAX_LINES = 360
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for path in SRC.rglob("*.py"):
+        parts = path.relative_to(SRC.parent).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        out[name] = path
+    return out
+
+
+def _layer(module: str) -> int:
+    for i, group in enumerate(LAYERS):
+        if any(module == g or module.startswith(g + ".") for g in group):
+            return i
+    raise AssertionError(f"{module} is in no layer")
+
+
+def _imports(path: Path, module_level_only: bool) -> set[str]:
+    tree = ast.parse(path.read_text())
+    nodes = tree.body if module_level_only else list(ast.walk(tree))
+    found = set()
+    for node in nodes:
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            if node.module == "gfobench":  # subpackages by name, else the public API
+                found.update(f"gfobench.{a.name}" if (SRC / a.name).exists()
+                             or (SRC / f"{a.name}.py").exists() else "gfobench"
+                             for a in node.names)
+            else:
+                found.add(node.module)
+                found.update(f"{node.module}.{a.name}" for a in node.names)
+        elif isinstance(node, ast.Import):
+            found.update(a.name for a in node.names)
+    return {m for m in found if m == "gfobench" or m.startswith("gfobench.")}
+
+
+def test_imports_go_one_way_and_never_to_the_public_api():
+    mods = _modules()
+    for name, path in mods.items():
+        if name == "gfobench":
+            continue
+        for imp in _imports(path, module_level_only=False):
+            target = imp if imp in mods else imp.rsplit(".", 1)[0]
+            assert target != "gfobench", f"{name} imports the public API (gfobench)"
+            assert _layer(target) <= _layer(name), f"{name} imports upward: {imp}"
+
+
+def test_no_import_cycle():
+    mods = _modules()
+    graph = {}
+    for name, path in mods.items():
+        deps = set()
+        for imp in _imports(path, module_level_only=True):
+            target = imp if imp in mods else imp.rsplit(".", 1)[0]
+            if target in mods and target != name:
+                deps.add(target)
+        graph[name] = deps
+    state: dict[str, int] = {}
+
+    def visit(n: str, stack: list[str]) -> None:
+        state[n] = 1
+        for d in graph[n]:
+            if d.startswith(n + "."):
+                continue  # a package importing its own submodules
+            if state.get(d) == 1:
+                raise AssertionError("import cycle: " + " -> ".join(stack + [n, d]))
+            if d not in state:
+                visit(d, stack + [n])
+        state[n] = 2
+
+    for n in graph:
+        if n not in state:
+            visit(n, [])
+
+
+@pytest.mark.parametrize("path", sorted(SRC.rglob("*.py")), ids=lambda p: p.name)
+def test_no_module_is_a_warehouse(path):
+    assert len(path.read_text().splitlines()) <= MAX_LINES
