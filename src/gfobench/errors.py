@@ -36,3 +36,8 @@ class SchemaError(GfobenchError, ValueError):
 
 class UsageError(GfobenchError):
     """A command-line argument that is not valid (the CLI exits with status 2)."""
+
+
+class RunDirError(GfobenchError):
+    """A results directory that a run may not use: it holds another run's results, or
+    another run is writing it (the CLI exits with status 2)."""

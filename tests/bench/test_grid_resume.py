@@ -17,7 +17,11 @@ from gfobench.bench import grid, storage, trajectory
 from gfobench.bench.config import RunConfig
 from gfobench.bench.metadata import read_metadata
 from gfobench.bench.orchestrate import run
+from gfobench.bench.rundir import RunLock, holds_results
 from gfobench.bench.schema import RESULTS, TRAJECTORY
+from gfobench.errors import RunDirError
+from gfobench.report.build import render
+from gfobench.report.data import load
 
 SMALL = dict(sets=("paper",), algorithms=("htl", "socp-clarabel"), repeat=2,
              settings=("mid",))
@@ -35,13 +39,77 @@ def test_resume_skips_completed_rows_and_rerun_measures_again(tmp_path):
     again = run(cfg)
     assert again.rows == 0 and again.skipped == 8
     pd.testing.assert_frame_equal(storage.read_table(tmp_path, RESULTS), df1)
-    more = run(RunConfig(out=str(tmp_path), **(SMALL | {"repeat": 3})))
-    assert more.rows == 4  # only the new repetition
     rerun = run(RunConfig(out=str(tmp_path), rerun=True, **SMALL))
     assert rerun.rows == 8
     df = storage.read_table(tmp_path, RESULTS)
-    assert len(df) == 12 and len(set(_keys(df))) == 12
-    assert len(read_metadata(tmp_path)) == 4
+    assert len(df) == 8 and len(set(_keys(df))) == 8
+    assert len(read_metadata(tmp_path)) == 3
+
+
+@pytest.mark.parametrize("change", [{"seed": 1}, {"repeat": 3}, {"quick": True},
+                                    {"settings": ("low",)}, {"algorithms": ("htl",)}])
+def test_a_directory_of_another_run_is_refused_and_left_untouched(tmp_path, change):
+    run(RunConfig(out=str(tmp_path), **SMALL))
+    before = storage.read_table(tmp_path, RESULTS)
+    meta = (tmp_path / "metadata.json").read_text()
+    with pytest.raises(RunDirError, match="holds results of another run") as err:
+        run(RunConfig(out=str(tmp_path), **(SMALL | change)))
+    assert next(iter(change)) in str(err.value)
+    pd.testing.assert_frame_equal(storage.read_table(tmp_path, RESULTS), before)
+    assert (tmp_path / "metadata.json").read_text() == meta
+
+
+def test_a_directory_of_an_unkeyed_or_undocumented_run_is_refused(tmp_path):
+    run(RunConfig(out=str(tmp_path), **SMALL))
+    (tmp_path / "metadata.json").write_text('{"runs": [{"date": "x"')  # truncated
+    with pytest.raises(RunDirError, match="metadata.json is damaged"):
+        run(RunConfig(out=str(tmp_path), **SMALL))
+    (tmp_path / "metadata.json").write_text('{"runs": [{"date": "old"}]}')
+    with pytest.raises(RunDirError, match="without a key"):
+        run(RunConfig(out=str(tmp_path), **SMALL))
+
+
+def test_damaged_metadata_does_not_block_the_report_of_intact_results(tmp_path):
+    run(RunConfig(out=str(tmp_path), **SMALL))
+    (tmp_path / "metadata.json").write_text("{not json")
+    data = load(tmp_path)
+    assert len(data.results) == 8 and "not valid JSON" in data.notes[0]
+    assert "> **Note:**" in render(data, [])
+
+
+def test_damaged_metadata_without_results_is_set_aside(tmp_path):
+    (tmp_path / "metadata.json").write_text("{not json")
+    assert run(RunConfig(out=str(tmp_path), **SMALL)).rows == 8
+    assert (tmp_path / "metadata.json.damaged").read_text() == "{not json"
+
+
+def test_two_runs_cannot_write_one_directory(tmp_path):
+    with RunLock(tmp_path), pytest.raises(RunDirError, match=r"another gfobench run \(pid"):
+        run(RunConfig(out=str(tmp_path), **SMALL))
+    assert not holds_results(tmp_path)
+    assert run(RunConfig(out=str(tmp_path), **SMALL)).rows == 8  # released
+
+
+_LOCKER = """
+import sys, time
+from gfobench.bench.rundir import RunLock
+with RunLock(sys.argv[1]):
+    print("locked", flush=True)
+    time.sleep(30)
+"""
+
+
+def test_the_lock_holds_across_processes_and_dies_with_its_holder(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-c", _LOCKER, str(tmp_path)],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "locked"
+        with pytest.raises(RunDirError, match=f"pid {proc.pid}"):
+            run(RunConfig(out=str(tmp_path), **SMALL))
+    finally:
+        proc.kill()
+        proc.wait()
+    assert run(RunConfig(out=str(tmp_path), **SMALL)).rows == 8
 
 
 def test_an_interrupted_run_keeps_every_measured_row(tmp_path, monkeypatch):

@@ -78,7 +78,7 @@ def test_table_round_trip_keeps_values_and_dtypes(tmp_path):
     assert list(df.columns) == RESULTS.names
     assert df["fingers"].dtype == np.int64 and df["verified"].dtype == bool
     assert math.isnan(df["gap"][1]) and df["objective"][1] == math.inf
-    assert not (tmp_path / ".results.journal.jsonl").exists()
+    assert (tmp_path / ".results.journal.jsonl").exists()  # the complete log stays
 
 
 def test_journal_keeps_rows_not_yet_in_the_parquet_file(tmp_path):
@@ -134,3 +134,32 @@ def test_a_file_written_before_a_column_was_added_reads_with_its_default(tmp_pat
     pq.write_table(old.append_column("other", pa.array([1, 2])), tmp_path / "results.parquet")
     with pytest.raises(Exception, match="does not match"):
         storage.Table(tmp_path, RESULTS, create=False)
+
+
+def test_a_damaged_parquet_file_is_set_aside_and_rebuilt_from_the_journal(tmp_path):
+    with storage.Table(tmp_path, RESULTS, flush_every=0.0) as t:
+        t.add([_row(i) for i in range(4)])
+    path = tmp_path / "results.parquet"
+    path.write_bytes(path.read_bytes()[:100])  # truncated
+    t = storage.Table(tmp_path, RESULTS)
+    assert sorted(r["problem"] for r in t.rows()) == ["p0", "p1", "p2", "p3"]
+    assert "results.parquet.damaged" in t.warnings[0]
+    t.close()
+    assert len(pq.read_table(path)) == 4 and (tmp_path / "results.parquet.damaged").exists()
+
+
+def test_a_damaged_parquet_file_without_a_journal_is_an_error_naming_it(tmp_path):
+    with storage.Table(tmp_path, RESULTS) as t:
+        t.add([_row(0)])
+    (tmp_path / ".results.journal.jsonl").unlink()
+    (tmp_path / "results.parquet").write_bytes(b"PAR1 garbage")
+    with pytest.raises(Exception, match="results.parquet: not a readable parquet file"):
+        storage.Table(tmp_path, RESULTS)
+
+
+def test_discards_are_logged_so_a_rebuild_does_not_resurrect_rows(tmp_path):
+    with storage.Table(tmp_path, RESULTS) as t:
+        t.add([_row(i) for i in range(3)])
+        t.discard([("p1", "random", "htl", "mid", 0)])
+    (tmp_path / "results.parquet").unlink()
+    assert sorted(r["problem"] for r in storage.Table(tmp_path, RESULTS).rows()) == ["p0", "p2"]

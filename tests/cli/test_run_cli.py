@@ -83,3 +83,20 @@ def test_list_names_algorithms_sets_and_settings(capsys):
     out = capsys.readouterr().out
     for word in ("liu-li", "bhm-liqin", "trajectory", "infeasible", "low", "mid", "high"):
         assert word in out
+
+
+def test_rerun_with_another_seed_into_the_same_directory_is_refused(e2e, capsys):
+    before = (e2e / "report.md").read_text()
+    assert main(["run", *E2E, "--quick", "--out", str(e2e), "--seed", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "holds results of another run" in err and "seed 0 -> 1" in err
+    assert (e2e / "report.md").read_text() == before
+
+
+def test_the_default_output_is_a_new_run_directory(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    argv = ["run", "--quick", "--sets", "paper", "--algorithms", "htl", "--no-progress"]
+    assert main(argv) == 0
+    runs = list((tmp_path / "runs").iterdir())
+    assert len(runs) == 1 and (runs[0] / "report.md").exists()
+    assert f"report: runs/{runs[0].name}/report.md" in capsys.readouterr().out

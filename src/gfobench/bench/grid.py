@@ -3,7 +3,7 @@
 One row per solve in ``OUT/results.parquet`` (schema ``gfobench.bench.schema.RESULTS``).
 Per (problem, algorithm, settings): one warm-up solve that is not recorded (it fills the
 solver's off-line cache and the problem's lazily computed grasp data), then ``repeat``
-timed solves (one when the warm-up took longer than ``SLOW_S``).  The clock is the solver
+timed solves: the rows a grid produces are fixed by the grid.  The clock is the solver
 harness's (``SolveResult.setup_s + solve_s``): building the problem and verifying the
 result are outside it.  The reference optimum is computed once per problem.  A solve that
 fails or raises is a row with its status; the run goes on.
@@ -11,7 +11,6 @@ fails or raises is a row with its status; the run goes on.
 
 from __future__ import annotations
 
-import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -23,10 +22,6 @@ from gfobench.bench.measure import ReferenceCache, check, measure
 from gfobench.bench.settings import Setting
 from gfobench.problems.generators import generate
 from gfobench.problems.problem import GraspProblem
-
-#: a solve whose warm-up takes longer than this [s] is timed once, not ``repeat`` times:
-#: its run-to-run noise is small against its length, and the run must fit its budget
-SLOW_S = 0.2
 
 #: (description, units of work done since the last call)
 Progress = Callable[[str, int], None]
@@ -106,26 +101,16 @@ def result_row(case: Case, algorithm: str, setting: Setting, repetition: int,
     }
 
 
-def slow_tasks(table: storage.Table) -> set[tuple]:
-    """(problem, set, algorithm, settings) whose stored first repetition was slow: they are
-    timed once (see ``SLOW_S``)."""
-    return {(r["problem"], r["set"], r["algorithm"], r["settings"]) for r in table.rows()
-            if r["repetition"] == 0 and r["time_s"] > SLOW_S}
-
-
 Task = tuple[str, Setting, Case, list[int]]
 
 
 def grid_tasks(cases: Sequence[Case], algs: Sequence[str], settings: Sequence[Setting],
-               repeat: int, done: set[tuple], slow: set[tuple] | frozenset = frozenset()
-               ) -> list[Task]:
+               repeat: int, done: set[tuple]) -> list[Task]:
     """(algorithm, setting, case, repetitions still to measure), algorithm-major."""
     tasks = []
     for a in algs:
         for s in settings:
             for c in cases:
-                if (c.name, c.set, a, s.name) in slow:
-                    continue
                 todo = [r for r in range(repeat)
                         if (c.name, c.set, a, s.name, r) not in done]
                 if todo:
@@ -148,19 +133,14 @@ def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
     keys = grid_keys(config, cases, algs)
     if config.rerun:
         table.discard(keys)
-    tasks = grid_tasks(cases, algs, settings, config.repeat, table.keys(), slow_tasks(table))
+    tasks = grid_tasks(cases, algs, settings, config.repeat, table.keys())
     summary.skipped += len(table.keys() & keys)
     for a, s, case, reps in tasks:
         solver = solvers[a]
         refs.get((case.set, case.name), case.problem)  # off every clock
         case.problem.prepare()  # grasp data off the clock
-        t0 = time.perf_counter()
         for _ in range(config.warmup):
             measure(solver, case.problem, s)
-        if config.warmup and time.perf_counter() - t0 > SLOW_S * config.warmup:
-            if progress:
-                progress(f"{a} [{s.name}] {case.set}", len([r for r in reps if r > 0]))
-            reps = [r for r in reps if r == 0]  # a slow solve is timed once
         for r in reps:
             row = result_row(case, a, s, r, measure(solver, case.problem, s), refs)
             table.add([row])  # journaled at once: a kill loses no measured row
@@ -174,5 +154,5 @@ def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
 def count_grid_solves(config: RunConfig, cases: Sequence[Case], algs: Sequence[str],
                       table: storage.Table) -> int:
     settings = [config.setting(s) for s in config.settings]
-    done, slow = (set(), set()) if config.rerun else (table.keys(), slow_tasks(table))
-    return sum(len(t[3]) for t in grid_tasks(cases, algs, settings, config.repeat, done, slow))
+    done = set() if config.rerun else table.keys()
+    return sum(len(t[3]) for t in grid_tasks(cases, algs, settings, config.repeat, done))

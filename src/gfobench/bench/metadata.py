@@ -87,6 +87,19 @@ def read_metadata(out: Path) -> list[dict]:
     return list(data.get("runs", []))
 
 
+def set_aside_damaged_metadata(out: Path) -> Path | None:
+    """Move an unreadable ``metadata.json`` aside (``metadata.json.damaged``) so a new run
+    can record itself; the caller has checked that no results depend on it."""
+    path = Path(out) / METADATA
+    try:
+        read_metadata(out)
+    except GfobenchError:
+        damaged = path.with_name(METADATA + ".damaged")
+        path.replace(damaged)
+        return damaged
+    return None
+
+
 def append_metadata(out: Path, meta: Mapping[str, object]) -> None:
     """Record one run in ``OUT/metadata.json`` (atomically)."""
     runs = read_metadata(out) + [dict(meta)]

@@ -17,7 +17,13 @@ from gfobench.bench.config import ALL_SETS, RunConfig
 from gfobench.bench.convergence import collect_convergence
 from gfobench.bench.grid import RunSummary, build_cases, count_grid_solves, run_grid
 from gfobench.bench.measure import ReferenceCache
-from gfobench.bench.metadata import append_metadata, run_metadata, update_last_run
+from gfobench.bench.metadata import (
+    append_metadata,
+    run_metadata,
+    set_aside_damaged_metadata,
+    update_last_run,
+)
+from gfobench.bench.rundir import RunLock, check_resumable, run_key
 from gfobench.bench.schema import RESULTS
 from gfobench.bench.trajectory import TrajectoryPlan, plan_trajectory, probe_all, run_trajectory
 from gfobench.bench.trajectory import info as trajectory_info
@@ -73,17 +79,25 @@ def make_solver(name: str) -> Solver:
 def run(config: RunConfig, *, argv: Sequence[str] | None = None,
         progress: ProgressSink | None = None) -> RunSummary:
     """Measure everything ``config`` asks for that ``config.out`` does not hold yet."""
-    progress = progress or NoProgress()
-    t_start = time.perf_counter()
-    out = Path(config.out)
-    out.mkdir(parents=True, exist_ok=True)
     for s in config.sets:
         if s not in ALL_SETS:
             raise GfobenchError(f"unknown problem set {s!r}; choose from {', '.join(ALL_SETS)}")
     for s in config.settings:
         config.setting(s)
     algs = resolve_algorithms(config.algorithms)
-    append_metadata(out, run_metadata(argv, config.to_dict()) | {
+    out = Path(config.out)
+    meta = run_metadata(argv, config.to_dict())
+    key = run_key(config.to_dict(), meta["gfobench"], meta["git_commit"])
+    with RunLock(out):
+        check_resumable(out, key)
+        set_aside_damaged_metadata(out)
+        return _run(config, algs, out, meta | {"key": key}, progress or NoProgress())
+
+
+def _run(config: RunConfig, algs: list[str], out: Path, meta: dict,
+         progress: ProgressSink) -> RunSummary:
+    t_start = time.perf_counter()
+    append_metadata(out, meta | {
         "algorithms": {a: algorithm_info(a) for a in algs},
         "settings": {s: asdict(config.setting(s)) for s in config.settings},
         "trajectory": trajectory_info(config) if "trajectory" in config.sets else None})

@@ -60,8 +60,20 @@ def read_table(out: Path, schema: Schema) -> pd.DataFrame:
     return Table(out, schema, create=False).frame()
 
 
+DISCARD = "__discard__"  # a journal line that removes the row with this key
+
+
 class Table:
-    """One stored table: ``OUT/<name>.parquet`` plus the journal of rows not yet in it."""
+    """One stored table: ``OUT/<name>.parquet`` and its journal.
+
+    The journal (``OUT/.<name>.journal.jsonl``) is the table's complete, append-only log:
+    every row is written there first (flushed at once, so a kill loses no measured row),
+    discards are logged as tombstones, and the parquet file is a compacted snapshot of it,
+    rewritten atomically every ``flush_every`` seconds.  A parquet file that cannot be read
+    is set aside (``<name>.parquet.damaged``, named in ``warnings``) and the rows are
+    rebuilt from the journal.  A directory copied without its journal (e.g. a committed
+    ``results/``) reads from the parquet file alone.
+    """
 
     def __init__(self, out: Path, schema: Schema, *, flush_every: float = 5.0,
                  create: bool = True) -> None:
@@ -75,17 +87,27 @@ class Table:
         self._last_flush = time.monotonic()
         self._jf: TextIO | None = None
         self.filled: list[str] = []  # columns the stored file lacked (schema defaults used)
+        self.warnings: list[str] = []  # what was recovered, and from where
         if create:
             self.out.mkdir(parents=True, exist_ok=True)
         self._load()
 
     # -- reading ----------------------------------------------------------------------
     def _load(self) -> None:
+        table = None
         if self.path.exists():
             try:
                 table = pq.read_table(self.path)
             except Exception as exc:  # pyarrow raises several types on a bad file
-                raise GfobenchError(f"{self.path}: not a readable parquet file ({exc})") from None
+                if not self.journal.exists():
+                    raise GfobenchError(f"{self.path}: not a readable parquet file ({exc}) "
+                                        "and no journal to rebuild it from") from None
+                damaged = self.path.with_name(self.path.name + ".damaged")
+                self.path.replace(damaged)
+                self.warnings.append(f"{self.path} was not readable ({exc}); set aside as "
+                                     f"{damaged.name}, rows rebuilt from {self.journal.name}")
+                self._dirty = True
+        if table is not None:
             try:
                 for c in self.schema.names:  # columns added since the file was written
                     if c not in table.schema.names and c in self.schema.defaults:
@@ -102,14 +124,21 @@ class Table:
                                     f"schema ({exc}); use another --out") from None
             for row in table.to_pylist():
                 self._put(row)
+        snapshot = dict(self._rows)
         if self.journal.exists():
             for line in self.journal.read_text().splitlines():
                 try:
-                    row = self.schema.check_row(self.schema.defaults | json.loads(line))
-                except (ValueError, TypeError):  # a line torn by a kill: not a measured row
+                    data = json.loads(line)
+                    if DISCARD in data:
+                        self._rows.pop(tuple(data[DISCARD]), None)
+                        continue
+                    row = self.schema.check_row(self.schema.defaults | data)
+                except (ValueError, TypeError, KeyError):  # a line torn by a kill
                     continue
                 self._put(row)
-                self._dirty = True
+            # rows the snapshot lacks (written after its last flush): rewrite it
+            self._dirty = self._dirty or self._rows.keys() != snapshot.keys() or any(
+                not _same(self._rows[k], snapshot[k]) for k in snapshot)
 
     def _put(self, row: dict) -> None:
         self._rows[tuple(row[c] for c in self.schema.key)] = row
@@ -133,33 +162,34 @@ class Table:
         checked = [self.schema.check_row(r) for r in rows]
         if not checked:
             return
-        if self._jf is None:
-            self._jf = open(self.journal, "a", encoding="utf-8")  # noqa: SIM115
-        self._jf.write("".join(json.dumps(_jsonable(r)) + "\n" for r in checked))
-        self._jf.flush()
+        self._log("".join(json.dumps(_jsonable(r)) + "\n" for r in checked))
         for r in checked:
             self._put(r)
         self._dirty = True
         if time.monotonic() - self._last_flush >= self.flush_every:
             self.flush()
 
+    def _log(self, text: str) -> None:
+        if self._jf is None:
+            self._jf = open(self.journal, "a", encoding="utf-8")  # noqa: SIM115
+        self._jf.write(text)
+        self._jf.flush()
+
     def discard(self, keys: Iterable[tuple]) -> None:
-        """Forget rows (``--rerun``); takes effect on disk at the next flush."""
-        for k in keys:
-            if self._rows.pop(k, None) is not None:
-                self._dirty = True
+        """Forget rows (``--rerun``): a tombstone in the journal, gone from the snapshot at
+        the next flush."""
+        gone = [k for k in keys if self._rows.pop(k, None) is not None]
+        if gone:
+            self._log("".join(json.dumps({DISCARD: list(k)}) + "\n" for k in gone))
+            self._dirty = True
 
     def flush(self) -> None:
-        """Rewrite the parquet file atomically from every row, then empty the journal."""
+        """Rewrite the parquet snapshot atomically from every row (the journal stays)."""
         self._last_flush = time.monotonic()
         if not self._dirty:
             return
         write_parquet(self.schema.arrow_rows(self._rows.values(), checked=True), self.schema,
                       self.path)
-        if self._jf is not None:
-            self._jf.close()
-            self._jf = None
-        self.journal.unlink(missing_ok=True)
         self._dirty = False
 
     def close(self) -> None:
@@ -173,6 +203,12 @@ class Table:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _same(a: dict, b: dict) -> bool:
+    """Equal rows (NaN equal to NaN)."""
+    return a is b or all(x == y or (x != x and y != y) for x, y in zip(a.values(), b.values(),
+                                                                        strict=True))
 
 
 def _jsonable(row: dict) -> dict:

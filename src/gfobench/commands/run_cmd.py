@@ -15,8 +15,9 @@ def add_parser(subparsers) -> None:
         "run", help="run the benchmark and write results, report and plots",
         description="Run problem sets x algorithms x settings x repetitions, the trajectory "
                     "experiment and the convergence data; write OUT/results.parquet, "
-                    "OUT/trajectory.parquet, OUT/report.md and PNG figures.  Resumes: rows "
-                    "already in OUT are skipped unless --rerun.")
+                    "OUT/trajectory.parquet, OUT/report.md and PNG figures.  Resumes a run "
+                    "of the same options and code in OUT (rows already there are skipped "
+                    "unless --rerun); OUT holding another run's results is refused.")
     p.add_argument("--sets", nargs="+", metavar="SET",
                    help="problem sets (default: paper random singular infeasible trajectory)")
     p.add_argument("--algorithms", nargs="+", metavar="NAME",
@@ -27,7 +28,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--settings", nargs="+", metavar="NAME",
                    help="tolerance settings: low mid high (default: all three)")
     p.add_argument("--seed", type=int, default=0, help="base seed of the generators (default 0)")
-    p.add_argument("--out", default="results", help="output directory (default results/)")
+    p.add_argument("--out", default=None,
+                   help="output directory (default: a new runs/<date-time>/); an existing "
+                        "one is resumed only by a run of the same options and code")
     p.add_argument("--quick", action="store_true",
                    help="a small grid (1 problem per set and size, 3 repetitions, setting mid, "
                         "short trajectory passes): under a minute")
@@ -69,12 +72,20 @@ def parse_fingers(text: str) -> tuple[int, ...]:
     return tuple(sorted(set(out)))
 
 
+def default_out() -> str:
+    """A new directory per run: runs/<UTC date-time>."""
+    from datetime import UTC, datetime
+
+    return f"runs/{datetime.now(UTC):%Y%m%d-%H%M%S}"
+
+
 def config_from_args(args):
     from gfobench import algorithms
     from gfobench.bench.config import ALL_SETS, RunConfig
     from gfobench.bench.settings import SETTINGS
 
-    cfg = RunConfig(out=args.out, seed=args.seed, rerun=args.rerun,
+    out = args.out or default_out()
+    cfg = RunConfig(out=out, seed=args.seed, rerun=args.rerun,
                     quick=args.quick, fingers=parse_fingers(args.fingers))
     if args.quick:
         cfg = replace(cfg, **QUICK)
@@ -123,7 +134,7 @@ def command_line(args) -> list[str]:
             argv += [f"--{opt.replace('_', '-')}", f"{getattr(args, opt):g}"]
     if args.seed != 0:
         argv += ["--seed", str(args.seed)]
-    argv += ["--out", args.out]
+    argv += ["--out", args.out or "runs/<date-time>"]
     argv += [f"--{f.replace('_', '-')}" for f in ("quick", "rerun", "no_progress")
              if getattr(args, f)]
     return argv
@@ -138,6 +149,8 @@ def handle(args) -> int:
 
     cfg = config_from_args(args)
     argv = command_line(args)
+    Console(stderr=True).print(f"gfobench run: writing {cfg.out}/", markup=False,
+                               highlight=False)
     with RichProgress(Console(stderr=True), enabled=not args.no_progress) as progress:
         summary = run(cfg, argv=argv, progress=progress)
     path = build(cfg.out)

@@ -15,8 +15,8 @@ COLUMN_DOC = {
     "models": "contact models of the contacts (FPC, PCWF, SFCE)",
     "algorithm": "registry name of the algorithm (`gfobench list`)",
     "settings": "tolerance setting (see *Tolerance settings*)",
-    "repetition": "index of the timed solve; warm-up solves are not recorded, and a solve "
-                  "whose warm-up took over 0.2 s is timed once",
+    "repetition": "index of the timed solve (0 .. repeat - 1, the same for every solve); "
+                  "warm-up solves are not recorded",
     "status": "the solver's status after verification; `wrong` when it claimed `optimal` "
               "(or `infeasible`) and the independent check disagrees",
     "verified": "gfobench.verify accepted the result: balance residual <= 1e-6, strictly "
@@ -39,6 +39,8 @@ COLUMN_DOC = {
     "cone_margin": "lambda_min(Q(x)) (> 0: strictly inside every friction cone)",
     "seed": "base seed of the problem generators",
     "message": "the solver's own message",
+    "harness_error": "a crash of the verifier or the reference optimum (empty when none): "
+                     "the harness's fault, not the algorithm's",
 }
 
 

@@ -27,8 +27,9 @@ def render(data: Stored, figs: Sequence[tuple[str, str]]) -> str:
         "independently (balance, friction cones, gap to a reference optimum); a claim that "
         "fails the check is counted as `wrong`, never as a success."
     )
+    notes = "\n".join(f"> **Note:** {n}" for n in data.notes)
     sections = [
-        "# gfobench report", "", intro, "",
+        "# gfobench report", "", intro, "", notes, "",
         table_i(data) if len(data.trajectory) else "## Table I\n\nNo trajectory in this run.",
         "", trajectory_section(data),
         "", finger_tables(data),

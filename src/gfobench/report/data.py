@@ -33,6 +33,7 @@ class Stored:
     runs: list[dict] = field(default_factory=list)
     #: per table, the columns its files lacked (added to the schema later; defaults used)
     filled: dict[str, list[str]] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)  # what loading had to recover from
 
     @property
     def last_run(self) -> dict:
@@ -87,8 +88,14 @@ def load(out: Path) -> Stored:
     tables = [storage.Table(out, s, create=False) for s in (RESULTS, TRAJECTORY, CONVERGENCE,
                                                               GRADIENT_PATH)]
     results, trajectory, convergence, gradient_path = (t.frame() for t in tables)
-    data = Stored(results, trajectory, convergence, gradient_path, runs=read_metadata(out),
-                  filled={t.schema.name: t.filled for t in tables})
+    notes = [w for t in tables for w in t.warnings]
+    try:
+        runs = read_metadata(out)
+    except GfobenchError as exc:  # damaged metadata must not block intact results
+        runs = []
+        notes.append(f"{exc}: this report has no run metadata (machine, versions, settings)")
+    data = Stored(results, trajectory, convergence, gradient_path, runs=runs,
+                  filled={t.schema.name: t.filled for t in tables}, notes=notes)
     if data.results.empty and data.trajectory.empty:
         raise GfobenchError(f"{out}: no results (results.parquet / trajectory.parquet) found")
     return data
