@@ -15,7 +15,7 @@ def pytest_collect_file(file_path, parent):
 @pytest.fixture(autouse=True, scope="session")
 def _single_threaded_blas():
     """Tiny dense problems: threaded BLAS only adds contention and noise (as in the CLI)."""
-    from threadpoolctl import threadpool_limits
+    from gfobench.threads import single_threaded
 
-    with threadpool_limits(limits=1):
+    with single_threaded():
         yield

@@ -12,7 +12,7 @@ import pytest
 SRC = Path(__file__).resolve().parents[1] / "src" / "gfobench"
 #: a module may import from its own layer and the ones before it
 LAYERS = [
-    {"gfobench.errors", "gfobench.version"},
+    {"gfobench.errors", "gfobench.version", "gfobench.threads"},
     {"gfobench.problems", "gfobench.kernels"},
     {"gfobench.algorithms"},
     {"gfobench.reference", "gfobench.verify", "gfobench.certificate"},

@@ -10,10 +10,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from threadpoolctl import threadpool_limits
-
 from gfobench import commands
 from gfobench.errors import GfobenchError
+from gfobench.threads import single_threaded
 from gfobench.version import __version__
 
 
@@ -39,7 +38,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         # small dense problems: threaded BLAS only adds contention (and noise to timings)
-        with threadpool_limits(limits=1):
+        with single_threaded():
             return int(args.func(args) or 0)
     except (GfobenchError, OSError) as exc:
         msg = str(exc).replace("\n", " ")

@@ -100,3 +100,10 @@ def test_the_default_output_is_a_new_run_directory(tmp_path, monkeypatch, capsys
     runs = list((tmp_path / "runs").iterdir())
     assert len(runs) == 1 and (runs[0] / "report.md").exists()
     assert f"report: runs/{runs[0].name}/report.md" in capsys.readouterr().out
+
+
+def test_every_blas_library_ran_single_threaded(e2e):
+    threads = read_metadata(e2e)[-1]["threads"]
+    blas = [t for t in threads if t["user_api"] == "blas"]
+    assert len(blas) >= 1 and all(t["num_threads"] == 1 for t in threads)
+    assert any("scipy" in t["file"] for t in blas) or len(blas) == 1

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from gfobench.bench.storage import write_json
 from gfobench.errors import GfobenchError
+from gfobench.threads import blas_threads
 from gfobench.version import __version__
 
 METADATA = "metadata.json"
@@ -72,6 +73,7 @@ def run_metadata(argv: Sequence[str] | None, config: Mapping[str, object]) -> di
         "cpu_count": os.cpu_count(),
         "platform": platform.platform(),
         "config": dict(config),
+        "threads": blas_threads(),
     }
 
 

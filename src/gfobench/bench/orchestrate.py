@@ -28,6 +28,7 @@ from gfobench.bench.schema import RESULTS
 from gfobench.bench.trajectory import TrajectoryPlan, plan_trajectory, probe_all, run_trajectory
 from gfobench.bench.trajectory import info as trajectory_info
 from gfobench.errors import GfobenchError, UnknownAlgorithm
+from gfobench.threads import limit_threads
 
 
 class ProgressSink(Protocol):
@@ -86,22 +87,24 @@ def run(config: RunConfig, *, argv: Sequence[str] | None = None,
         config.setting(s)
     algs = resolve_algorithms(config.algorithms)
     out = Path(config.out)
+    solvers = {a: make_solver(a) for a in algs}  # every solver library loaded now ...
+    limit_threads()  # ... so that the limit reaches all their BLAS and OpenMP pools
     meta = run_metadata(argv, config.to_dict())
     key = run_key(config.to_dict(), meta["gfobench"], meta["git_commit"])
     with RunLock(out):
         check_resumable(out, key)
         set_aside_damaged_metadata(out)
-        return _run(config, algs, out, meta | {"key": key}, progress or NoProgress())
+        return _run(config, solvers, out, meta | {"key": key}, progress or NoProgress())
 
 
-def _run(config: RunConfig, algs: list[str], out: Path, meta: dict,
+def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
          progress: ProgressSink) -> RunSummary:
+    algs = list(solvers)
     t_start = time.perf_counter()
     append_metadata(out, meta | {
         "algorithms": {a: algorithm_info(a) for a in algs},
         "settings": {s: asdict(config.setting(s)) for s in config.settings},
         "trajectory": trajectory_info(config) if "trajectory" in config.sets else None})
-    solvers = {a: make_solver(a) for a in algs}
     cases = build_cases(config)
     refs = ReferenceCache()
     table = storage.Table(out, RESULTS)

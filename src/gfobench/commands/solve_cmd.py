@@ -7,6 +7,7 @@ import math
 import sys
 
 from gfobench.errors import UsageError
+from gfobench.threads import limit_threads
 
 
 def add_parser(subparsers) -> None:
@@ -112,6 +113,7 @@ def handle(args) -> int:
 
     # unknown name or option: one line, exit 2
     solver = algorithms.get(args.algorithm, **parse_options(args.option))
+    limit_threads()  # the solver's libraries are loaded now: reach their pools too
     for flag, v in (("--tol", args.tol), ("--time-limit", args.time_limit)):
         if v is not None and not (v > 0 and math.isfinite(v)):
             raise UsageError(f"{flag} must be a positive number, got {v}")
