@@ -30,7 +30,7 @@ def _print_human(rep: dict) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    console = Console(file=sys.stdout)
+    console = Console(file=sys.stdout, markup=False, highlight=False)
     yes = {True: "yes", False: "no"}
     t = Table(title=rep["name"], show_header=False, title_justify="left")
     t.add_column("quantity", style="bold")

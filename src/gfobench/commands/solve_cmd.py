@@ -88,10 +88,10 @@ def _print_human(rep: dict) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    console = Console()
+    console = Console(markup=False, highlight=False)  # user text verbatim
     obj = "inf" if rep["objective"] is None else f"{rep['objective']:.6f}"
-    console.print(f"[bold]{rep['problem']}[/bold]  algorithm {rep['algorithm']}  status "
-                  f"[bold]{rep['status']}[/bold]  iterations {rep['iterations']}  phi {obj}  "
+    console.print(f"{rep['problem']}  algorithm {rep['algorithm']}  status "
+                  f"{rep['status']}  iterations {rep['iterations']}  phi {obj}  "
                   f"time {rep['time_s'] * 1e3:.3f} ms")
     if rep["message"]:
         console.print(f"  {rep['message']}")

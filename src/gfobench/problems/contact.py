@@ -141,9 +141,56 @@ def contact_frame(normal: np.ndarray, tangent: np.ndarray | None = None) -> np.n
     return contact_frames(np.asarray(normal, float)[None], t)[0]
 
 
+def _validated(position: object, normal: object, model: object, mu: object,
+               mu_torsion: object, tangent: object, where: str) -> dict:
+    """The checked, normalized fields of a contact; InvalidProblem naming ``where`` and the
+    field otherwise (the same rules for problem files and the Python API)."""
+    m = parse_model(model, where)
+    p = _vector3(position, where, "position", LIMIT)
+    n, norm = _unit(_vector3(normal, where, "normal"))
+    if norm < 1e-12:
+        raise InvalidProblem(f"{where}: normal is zero")
+    t = None
+    if tangent is not None:
+        t, tn = _unit(_vector3(tangent, where, "tangent"))
+        if tn < 1e-12 or np.linalg.norm(t - (t @ n) * n) < 1e-9:
+            raise InvalidProblem(f"{where}: tangent is zero or parallel to the normal")
+    if m is ContactModel.FPC:
+        mu_v = 0.0  # a frictionless contact has no mu; any value given is ignored
+        mut_v = None
+    else:
+        if mu is None:
+            raise InvalidProblem(f"{where}: mu is missing (required for {m.value})")
+        mu_v = _positive(mu, where, "mu")
+        mut_v = None
+        if m is ContactModel.SFCE:
+            if mu_torsion is None:
+                raise InvalidProblem(f"{where}: mu_torsion is missing (required for SFCE; "
+                                     "a length in m)")
+            mut_v = _positive(mu_torsion, where, "mu_torsion")
+            if not math.isfinite(mu_v / mut_v):  # the LMI block holds mu / mu_torsion
+                raise InvalidProblem(f"{where}: mu / mu_torsion is not finite "
+                                     f"(mu_torsion = {mut_v} too small)")
+    return {"position": p, "normal": n, "model": m, "mu": mu_v, "mu_torsion": mut_v,
+            "tangent": t}
+
+
 @dataclass(frozen=True, eq=False)
 class Contact:
-    """One contact: position p_i and inward unit normal n_i in the object frame O."""
+    """One contact in the object frame O (conventions.md section 1).
+
+    - ``position``: p_i [m], 3 numbers.
+    - ``normal``: the inward normal n_i (pointing into the object, the direction a finger
+      pushes); normalized here.
+    - ``model``: ``ContactModel`` or its name (``"FPC"``, ``"PCWF"``, ``"SFCE"``).
+    - ``mu``: Coulomb friction coefficient (> 0; ignored for FPC).
+    - ``mu_torsion``: SFCE only, the torsional coefficient, a length [m]:
+      |x_tau| <= mu_torsion x_n for a pure torsion.
+    - ``tangent``: optional t1 of the contact frame (any direction not along n; the
+      component along n is removed).  Forces x_i are in the frame [t1, t2, n].
+
+    Every field is validated at construction: InvalidProblem names the field.
+    """
 
     position: np.ndarray
     normal: np.ndarray
@@ -151,6 +198,12 @@ class Contact:
     mu: float = 0.5
     mu_torsion: float | None = None
     tangent: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        fields = _validated(self.position, self.normal, self.model, self.mu,
+                            self.mu_torsion, self.tangent, "contact")
+        for k, v in fields.items():
+            object.__setattr__(self, k, v)
 
     @classmethod
     def create(
@@ -166,32 +219,11 @@ class Contact:
     ) -> Contact:
         """Validate raw values; every error names the contact ``index`` and the field."""
         where = f"contact {index}" if index is not None else "contact"
-        m = parse_model(model, where)
-        p = _vector3(position, where, "position", LIMIT)
-        n, norm = _unit(_vector3(normal, where, "normal"))
-        if norm < 1e-12:
-            raise InvalidProblem(f"{where}: normal is zero")
-        t = None
-        if tangent is not None:
-            t, tn = _unit(_vector3(tangent, where, "tangent"))
-            if tn < 1e-12 or np.linalg.norm(t - (t @ n) * n) < 1e-9:
-                raise InvalidProblem(f"{where}: tangent is zero or parallel to the normal")
-        if m is ContactModel.FPC:
-            mu_v = 0.0  # a frictionless contact has no mu; any value given is ignored
-            mut_v = None
-        else:
-            if mu is None:
-                raise InvalidProblem(f"{where}: mu is missing (required for {m.value})")
-            mu_v = _positive(mu, where, "mu")
-            mut_v = None
-            if m is ContactModel.SFCE:
-                if mu_torsion is None:
-                    raise InvalidProblem(f"{where}: mu_torsion is missing (required for SFCE)")
-                mut_v = _positive(mu_torsion, where, "mu_torsion")
-                if not math.isfinite(mu_v / mut_v):  # the LMI block holds mu / mu_torsion
-                    raise InvalidProblem(f"{where}: mu / mu_torsion is not finite "
-                                         f"(mu_torsion = {mut_v} too small)")
-        return cls(position=p, normal=n, model=m, mu=mu_v, mu_torsion=mut_v, tangent=t)
+        fields = _validated(position, normal, model, mu, mu_torsion, tangent, where)
+        c = cls.__new__(cls)  # validated once, not again in __post_init__
+        for k, v in fields.items():
+            object.__setattr__(c, k, v)
+        return c
 
     @property
     def frame(self) -> np.ndarray:

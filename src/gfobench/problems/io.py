@@ -21,15 +21,25 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 
 from gfobench.errors import InvalidProblem
-from gfobench.problems.problem import GraspProblem
+from gfobench.problems.problem import MAX_FILE_CONTACTS, MAX_NAME, GraspProblem
+
+__all__ = ["MAX_FILE_BYTES", "MAX_FILE_CONTACTS", "MAX_NAME", "load_problem", "load_problems"]
 
 PathLike = str | os.PathLike
 
 
+MAX_FILE_BYTES = 32 * 2**20  # a problem file larger than this is refused unread
+
+
 def read_json(path: PathLike) -> object:
-    """The parsed JSON of a problem file, or InvalidProblem (unreadable, not UTF-8 JSON)."""
+    """The parsed JSON of a problem file, or InvalidProblem (unreadable, not UTF-8 JSON,
+    too large)."""
     p = Path(path)
     try:
+        size = p.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise InvalidProblem(f"{p}: {size} bytes is over the limit of "
+                                 f"{MAX_FILE_BYTES} bytes for a problem file")
         text = p.read_bytes().decode("utf-8-sig")
     except OSError as exc:
         raise InvalidProblem(f"{p}: cannot read: {exc.strerror or exc}") from None
@@ -43,6 +53,8 @@ def read_json(path: PathLike) -> object:
         ) from None
     except RecursionError:
         raise InvalidProblem(f"{p}: not valid JSON: nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise InvalidProblem(f"{p}: not a usable JSON number: {str(exc)[:120]}") from None
 
 
 def is_problem_set(data: object) -> bool:

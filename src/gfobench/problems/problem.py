@@ -42,6 +42,10 @@ def _numbers(value: object, length: int | None, field: str) -> np.ndarray:
     return flush_tiny(v)
 
 
+MAX_NAME = 256  # characters of a problem's name
+MAX_FILE_CONTACTS = 256  # contacts per problem in a file (the paper's algorithms are dense)
+
+
 @dataclass(frozen=True, eq=False)
 class GraspProblem:
     """One GFO problem: find x with G x = f_o and Q(x) > 0 minimizing phi(x)."""
@@ -64,7 +68,10 @@ class GraspProblem:
             n = sum(c.model.size for c in contacts)
             object.__setattr__(self, "e0", _numbers(self.e0, n, "e0"))
         if not isinstance(self.name, str) or not self.name:
-            raise InvalidProblem(f"name must be a non-empty string, got {self.name!r}")
+            raise InvalidProblem(f"name must be a non-empty string, got {self.name!r:.80}")
+        if len(self.name) > MAX_NAME:
+            raise InvalidProblem(f"name is {len(self.name)} characters long; at most "
+                                 f"{MAX_NAME} are allowed")
 
     # -- construction ----------------------------------------------------------------
     @classmethod
@@ -78,6 +85,9 @@ class GraspProblem:
         raw = data.get("contacts")
         if not isinstance(raw, list) or not raw:
             raise InvalidProblem("contacts: must be a non-empty list")
+        if len(raw) > MAX_FILE_CONTACTS:
+            raise InvalidProblem(f"contacts: {len(raw)} contacts; a problem file holds at most "
+                                 f"{MAX_FILE_CONTACTS}")
         contacts = []
         for i, c in enumerate(raw):
             if not isinstance(c, Mapping):
