@@ -11,6 +11,7 @@ GRID_SETS: tuple[str, ...] = ("paper", "random", "singular", "infeasible")
 ALL_SETS: tuple[str, ...] = GRID_SETS + ("trajectory",)
 #: algorithms whose per-iteration forces make the convergence plots (paper Figs. 7-8)
 CONVERGENCE_ALGORITHMS: tuple[str, ...] = ("htl", "liu-li")
+USER_SET = "user"  # the set of the problems read from --problems files
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,8 @@ class RunConfig:
     trajectory_budget_s: float = 12.0
     time_limit_cap: float | None = None  # caps every setting's time limit (--quick)
     quick: bool = False
+    #: the user's problem files or directories of them (``--problems``): the set "user"
+    problems: tuple[str, ...] = ()
 
     def setting(self, name: str) -> Setting:
         """The tolerance setting as this run uses it."""

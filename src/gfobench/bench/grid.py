@@ -11,16 +11,20 @@ fails or raises is a row with its status; the run goes on.
 
 from __future__ import annotations
 
+import hashlib
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 
 from gfobench.algorithms.base import Solver, SolveResult
 from gfobench.bench import storage
-from gfobench.bench.config import RunConfig
+from gfobench.bench.config import USER_SET, RunConfig
 from gfobench.bench.measure import ReferenceCache, check, measure
 from gfobench.bench.settings import Setting
+from gfobench.errors import InvalidProblem
 from gfobench.problems.generators import generate
+from gfobench.problems.io import load_problems
 from gfobench.problems.problem import GraspProblem
 
 #: (description, units of work done since the last call)
@@ -52,10 +56,49 @@ def set_fingers(set_name: str, fingers: Sequence[int]) -> tuple[int, ...]:
     return tuple(k for k in fingers if k >= low)
 
 
+def problem_files(paths: Sequence[str]) -> list[Path]:
+    """The problem files named by ``--problems``: files as given, directories' *.json
+    sorted by name."""
+    files: list[Path] = []
+    for raw in paths:
+        p = Path(raw)
+        if p.is_dir():
+            found = sorted(p.glob("*.json"))
+            if not found:
+                raise InvalidProblem(f"{p}: no *.json problem files in this directory")
+            files += found
+        elif p.exists():
+            files.append(p)
+        else:
+            raise InvalidProblem(f"{p}: no such problem file or directory")
+    return files
+
+
+def files_digest(paths: Sequence[str]) -> str | None:
+    """sha256 of the problem files' names and contents (part of the run key)."""
+    if not paths:
+        return None
+    h = hashlib.sha256()
+    for f in problem_files(paths):
+        h.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return h.hexdigest()[:16]
+
+
+def _user_cases(config: RunConfig) -> list[Case]:
+    cases: list[Case] = []
+    seen: Counter = Counter()
+    for f in problem_files(config.problems):
+        for p in load_problems(f):
+            name = p.name if not seen[p.name] else f"{p.name}#{seen[p.name]}"
+            seen[p.name] += 1
+            cases.append(Case(USER_SET, name, p, config.seed))
+    return cases
+
+
 def build_cases(config: RunConfig) -> list[Case]:
     """The grid's problems: ``count`` per set and number of fingers (the paper set: both
-    of the paper's grasps)."""
-    cases: list[Case] = []
+    of the paper's grasps), and the user's problem files."""
+    cases: list[Case] = _user_cases(config)
     for s in config.sets:
         if s == "trajectory":
             continue

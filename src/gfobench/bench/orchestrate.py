@@ -15,7 +15,13 @@ from gfobench.algorithms.base import Solver
 from gfobench.bench import storage
 from gfobench.bench.config import ALL_SETS, RunConfig
 from gfobench.bench.convergence import collect_convergence
-from gfobench.bench.grid import RunSummary, build_cases, count_grid_solves, run_grid
+from gfobench.bench.grid import (
+    RunSummary,
+    build_cases,
+    count_grid_solves,
+    files_digest,
+    run_grid,
+)
 from gfobench.bench.measure import ReferenceCache
 from gfobench.bench.metadata import (
     append_metadata,
@@ -90,7 +96,8 @@ def run(config: RunConfig, *, argv: Sequence[str] | None = None,
     solvers = {a: make_solver(a) for a in algs}  # every solver library loaded now ...
     limit_threads()  # ... so that the limit reaches all their BLAS and OpenMP pools
     meta = run_metadata(argv, config.to_dict())
-    key = run_key(config.to_dict(), meta["gfobench"], meta["git_commit"])
+    key = run_key(config.to_dict() | {"problem_files": files_digest(config.problems)},
+                  meta["gfobench"], meta["git_commit"])
     with RunLock(out):
         check_resumable(out, key)
         set_aside_damaged_metadata(out)

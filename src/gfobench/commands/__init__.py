@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from importlib import import_module
 
-SUBCOMMANDS = ("inspect", "solve", "run", "report", "list")
+SUBCOMMANDS = ("inspect", "solve", "run", "report", "compare", "export", "list")
 
 
 def register(subparsers) -> None:

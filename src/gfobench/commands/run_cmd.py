@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from dataclasses import replace
 
 from gfobench.errors import UsageError
@@ -19,7 +20,11 @@ def add_parser(subparsers) -> None:
                     "of the same options and code in OUT (rows already there are skipped "
                     "unless --rerun); OUT holding another run's results is refused.")
     p.add_argument("--sets", nargs="+", metavar="SET",
-                   help="problem sets (default: paper random singular infeasible trajectory)")
+                   help="problem sets (default: paper random singular infeasible trajectory; "
+                        "with --problems: none)")
+    p.add_argument("--problems", nargs="+", metavar="FILE_OR_DIR",
+                   help="your own problem files (or directories of *.json), benchmarked as "
+                        "the set 'user' in the same tables and report")
     p.add_argument("--algorithms", nargs="+", metavar="NAME",
                    help="algorithms (default: every available one; see gfobench list)")
     p.add_argument("--fingers", default="2-6", help="numbers of fingers: 2-6 or 3,4 (default 2-6)")
@@ -89,6 +94,8 @@ def config_from_args(args):
                     quick=args.quick, fingers=parse_fingers(args.fingers))
     if args.quick:
         cfg = replace(cfg, **QUICK)
+    if args.problems:
+        cfg = replace(cfg, problems=tuple(args.problems), sets=())
     sets = _names(args.sets)
     if sets is not None:
         bad = [s for s in sets if s not in ALL_SETS]
@@ -124,7 +131,7 @@ def config_from_args(args):
 def command_line(args) -> list[str]:
     """The options of this run as a command line (for the run metadata)."""
     argv = ["run"]
-    for opt in ("sets", "algorithms", "settings"):
+    for opt in ("problems", "sets", "algorithms", "settings"):
         if getattr(args, opt) is not None:
             argv += [f"--{opt}", *getattr(args, opt)]
     if args.fingers != "2-6":
@@ -149,13 +156,12 @@ def handle(args) -> int:
 
     cfg = config_from_args(args)
     argv = command_line(args)
-    Console(stderr=True).print(f"gfobench run: writing {cfg.out}/", markup=False,
-                               highlight=False)
+    print(f"gfobench run: writing {cfg.out}/", file=sys.stderr, flush=True)
     with RichProgress(Console(stderr=True), enabled=not args.no_progress) as progress:
         summary = run(cfg, argv=argv, progress=progress)
     path = build(cfg.out)
     print_summary(cfg.out, summary, Console())
-    Console().print(f"report: {path}")
+    print(f"report: {path}")
     return 0
 
 

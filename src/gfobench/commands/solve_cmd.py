@@ -5,6 +5,9 @@ from __future__ import annotations
 import json
 import math
 import sys
+from pathlib import Path
+
+import numpy as np
 
 from gfobench.errors import UsageError
 from gfobench.threads import limit_threads
@@ -18,6 +21,11 @@ def add_parser(subparsers) -> None:
     p.add_argument("--tol", type=float, default=None, help="target accuracy in phi")
     p.add_argument("--max-iter", type=int, default=None, help="the algorithm's iteration cap")
     p.add_argument("--time-limit", type=float, default=None, help="seconds per solve")
+    p.add_argument("--start", metavar="FILE", default=None,
+                   help="warm start: a JSON list of forces x, or the output of solve --json")
+    p.add_argument("--plot", metavar="FILE.png", default=None,
+                   help="draw the grasp (contacts, friction cones, forces) and the solve's "
+                        "convergence (one problem)")
     p.add_argument("--option", "-o", action="append", default=[], metavar="KEY=VALUE",
                    help="a solver option (see gfobench list); VALUE is read as JSON if it "
                         "parses (1e-3, true, [1, 2]), else as a string")
@@ -44,14 +52,40 @@ def parse_options(items: list[str]) -> dict:
     return out
 
 
+def read_start(path: str) -> np.ndarray:
+    """Forces x from a JSON list, or from the "x" of ``gfobench solve --json`` output."""
+    from gfobench.problems.io import read_json
+
+    data = read_json(path)
+    if isinstance(data, dict):
+        data = data.get("x")
+    try:
+        x = np.asarray(data, dtype=float)
+    except (TypeError, ValueError):
+        x = np.empty(0)
+    if x.ndim != 1 or x.size == 0 or not np.all(np.isfinite(x)):
+        raise UsageError(f"--start {path}: expected a list of finite numbers (or an object "
+                         "with \"x\")")
+    return x
+
+
 def solve_one(problem, solver, tol: float | None, max_iter: int | None,
-              time_limit: float | None) -> dict:
+              time_limit: float | None, start: np.ndarray | None = None,
+              plot: str | None = None) -> dict:
     """Solve, verify (balance and cone, no reference needed) and report one problem."""
     from gfobench.verify import verify
 
     algorithm = solver.name
     problem.prepare()  # the grasp data, off the clock
-    result = solver.solve(problem, tol=tol, max_iter=max_iter, time_limit=time_limit)
+    if start is not None and start.shape != (problem.n,):
+        raise UsageError(f"--start: {start.size} numbers, but {problem.name} has "
+                         f"n = {problem.n} force components")
+    result = solver.solve(problem, start=start, tol=tol, max_iter=max_iter,
+                          time_limit=time_limit)
+    if plot is not None:
+        from gfobench.report.grasp_plot import grasp_figure
+
+        grasp_figure(problem, result, Path(plot))
     check = verify(problem, result, None, check_gap=False)
     x = result.x
     contacts = []
@@ -120,7 +154,13 @@ def handle(args) -> int:
     if args.max_iter is not None and args.max_iter < 1:
         raise UsageError(f"--max-iter must be >= 1, got {args.max_iter}")
     problems = load_problems(args.file)
-    reports = [solve_one(p, solver, args.tol, args.max_iter, args.time_limit)
+    if args.plot is not None and len(problems) != 1:
+        raise UsageError(f"--plot draws one problem; {args.file} holds {len(problems)}")
+    if args.plot is not None:
+        solver = algorithms.get(args.algorithm, **(parse_options(args.option)
+                                                    | {"record": True}))
+    start = read_start(args.start) if args.start else None
+    reports = [solve_one(p, solver, args.tol, args.max_iter, args.time_limit, start, args.plot)
                for p in problems]
     if args.json:
         out = reports[0] if len(reports) == 1 else reports

@@ -172,6 +172,9 @@ def status_tables(data: Stored) -> str:
                      "other algorithm should reach `optimal`."),
         "infeasible": ("Infeasible set", "Grasps that cannot hold their wrench: `infeasible`"
                        " is the only right answer."),
+        "user": ("Your problems", "The problem files given with `--problems`; `verified` "
+                 "compares with the reference optimum (or, where none exists, the "
+                 "`infeasible` answer)."),
     }
     setting = primary_setting(data)
     res = res[res["settings"] == setting]
