@@ -95,7 +95,8 @@ def test_names_and_finger_counts():
     assert all(re.fullmatch(rf"random-{p.k}f-{i:03d}", p.name) for i, p in enumerate(ps))
     assert [p.k for p in generate("singular", 4, seed=1)] == [3, 4, 5, 6]
     assert [p.name for p in generate("paper")] == ["example1", "experiment"]
-    assert set(SETS) == {"paper", "random", "singular", "infeasible", "trajectory"}
+    assert set(SETS) == {"paper", "random", "singular", "infeasible", "trajectory", "scaling",
+                         "near-singular"}
 
 
 # -- random --------------------------------------------------------------------------
@@ -204,3 +205,31 @@ def test_trajectory_set_samples_the_run_evenly():
     ps = generate("trajectory", 5)
     assert [p.name for p in ps] == [f"trajectory-{s:05d}" for s in (0, 2000, 4000, 6000, 8000)]
     assert generate("paper", 1)[0].name == example1().name
+
+
+def test_scaling_set_has_force_closure_grasps_of_every_size():
+    from gfobench.problems.closure import closure_margin
+    from gfobench.problems.generators import SCALING_CONTACTS
+
+    ps = generate("scaling", len(SCALING_CONTACTS), 0)
+    assert [p.k for p in ps] == list(SCALING_CONTACTS)
+    assert all(p.rank_G == 6 for p in ps)
+    assert all(closure_margin(p) > 0 for p in ps[:4])
+
+
+def test_near_singular_grasps_are_at_their_stated_distance():
+    from gfobench.problems.near_singular import DISTANCES, TIME_TO_END, distance_of
+
+    ps = generate("near-singular", 2, 0)
+    assert len(ps) == 2 * len(DISTANCES) + len(TIME_TO_END)
+    grasps = [p for p in ps if "trajectory" not in p.name]
+    for p in grasps:
+        kind, d = distance_of(p.name)
+        assert kind == "d" and d in DISTANCES
+        assert not p.singular  # the rank test passes: phase I runs
+    mus = np.array([p.contacts[0].mu for p in ps[:len(DISTANCES)]])
+    np.testing.assert_allclose(mus / mus[0], (1 + np.array(DISTANCES)) / (1 + DISTANCES[0]))
+    assert all(p.contacts[1].mu == ps[0].contacts[1].mu for p in ps[:len(DISTANCES)])
+    traj = [p for p in ps if "trajectory" in p.name]
+    assert [distance_of(p.name) for p in traj] == [("dt", t) for t in TIME_TO_END]
+    assert not traj[0].singular and traj[-1].singular  # 1 ms before the symmetric end

@@ -16,6 +16,7 @@ from gfobench.errors import GfobenchError
 from gfobench.problems import paper
 from gfobench.problems.contact import Contact, ContactModel
 from gfobench.problems.infeasible import infeasible_grasp, infeasible_kind
+from gfobench.problems.near_singular import near_singular_set
 from gfobench.problems.problem import GraspProblem
 from gfobench.problems.sampling import (
     ATTEMPTS,
@@ -37,10 +38,13 @@ from gfobench.problems.sampling import (
 from gfobench.problems.surfaces import Box, Cylinder, Ellipsoid, Sphere, SurfacePoint
 from gfobench.problems.trajectory import trajectory
 
-SETS = ("paper", "random", "singular", "infeasible", "trajectory")
+SETS = ("paper", "random", "singular", "infeasible", "trajectory", "scaling", "near-singular")
+#: contacts of the scaling set's grasps (time per solve against contacts)
+SCALING_CONTACTS = (3, 4, 6, 8, 12, 16, 24, 30)
 FINGERS = (2, 3, 4, 5, 6)
 MAX_CONTACTS = 30
-DEFAULT_COUNT = {"paper": 2, "random": 50, "singular": 20, "infeasible": 20, "trajectory": 81}
+DEFAULT_COUNT = {"paper": 2, "random": 50, "singular": 20, "infeasible": 20, "trajectory": 81,
+                 "scaling": 16, "near-singular": 4}
 def _random_object(rng: np.random.Generator):
     """A sphere, box, cylinder or ellipsoid of random size, and its largest half extent."""
     kind = int(rng.integers(4))
@@ -195,7 +199,12 @@ def singular_grasp(rng: np.random.Generator, k: int, name: str) -> GraspProblem:
 # -- entry point -----------------------------------------------------------------------
 def generate(set_name: str, count: int | None = None, seed: int = 0,
              fingers: Sequence[int] = FINGERS) -> list[GraspProblem]:
-    """``count`` problems of a set; problem i has ``fingers[i % len(fingers)]`` fingers."""
+    """``count`` problems of a set; problem i has ``fingers[i % len(fingers)]`` fingers.
+
+    ``scaling``: force-closure grasps of ``SCALING_CONTACTS`` contacts (``fingers``
+    ignored).  ``near-singular``: ``count`` singular grasps, each at every distance of
+    ``near_singular.DISTANCES``, and the trajectory's last second.
+    """
     if set_name not in SETS:
         raise GfobenchError(f"unknown problem set {set_name!r}: one of {', '.join(SETS)}")
     count = DEFAULT_COUNT[set_name] if count is None else int(count)
@@ -207,6 +216,12 @@ def generate(set_name: str, count: int | None = None, seed: int = 0,
         traj = trajectory()
         steps = np.unique(np.linspace(0, len(traj) - 1, count).round().astype(int))
         return [traj.problem(int(s)) for s in steps] if count else []
+    if set_name == "scaling":
+        fingers = SCALING_CONTACTS
+    if set_name == "near-singular":
+        bases = [singular_grasp(rng_for(seed, set_name, i), (3, 4)[i % 2],
+                                problem_name("singular", (3, 4)[i % 2], i)) for i in range(count)]
+        return near_singular_set(bases)
     fingers = tuple(int(k) for k in fingers)
     low = 3 if set_name == "singular" else 2
     if set_name == "singular":  # 2-finger counts are dropped: singular grasps have 3 or more
@@ -218,7 +233,7 @@ def generate(set_name: str, count: int | None = None, seed: int = 0,
     for i in range(count):
         k = fingers[i % len(fingers)]
         rng, name = rng_for(seed, set_name, i), problem_name(set_name, k, i)
-        if set_name == "random":
+        if set_name in ("random", "scaling"):
             out.append(random_grasp(rng, k, name))
         elif set_name == "singular":
             out.append(singular_grasp(rng, k, name))
