@@ -196,6 +196,9 @@ class Solver(ABC):
     default_max_iter: ClassVar[int] = 100
     #: off-line entries kept per solver instance (random mu makes many contact-model lists)
     offline_cache_size: ClassVar[int] = 256
+    #: the largest grasp the benchmark runs it on (None: any); for methods whose cost grows
+    #: so fast that larger grasps only measure that (BHM's dense vec(Q) projection)
+    max_contacts: ClassVar[int | None] = None
 
     def __init__(self, **options: Any) -> None:
         declared = {o.name: o for o in self.declared_options()}

@@ -261,6 +261,7 @@ class BHM(Solver):
     warm_start = WarmStart.PROJECTED
     default_tol = 1e-11
     default_max_iter = 5000
+    max_contacts = 12  # (B B^T) has ~ (3k)^2 rows: factoring it is O(k^6)
     OPTIONS = (
         Option("barrier", str, "logdet", "logdet: Tr(Wp Q) - log det Q (max-det optimum); "
                "inverse: Tr(Wp Q + Wi Q^-1) (eq. (9), its own optimum)", choices=BARRIERS),

@@ -7,7 +7,8 @@ from dataclasses import asdict, dataclass
 from gfobench.bench.settings import DEFAULT_SETTINGS, Setting
 from gfobench.bench.settings import effective as effective_setting
 
-GRID_SETS: tuple[str, ...] = ("paper", "random", "singular", "infeasible")
+GRID_SETS: tuple[str, ...] = ("paper", "random", "singular", "infeasible", "scaling",
+                               "near-singular")
 ALL_SETS: tuple[str, ...] = GRID_SETS + ("trajectory",)
 #: algorithms whose per-iteration forces make the convergence plots (paper Figs. 7-8)
 CONVERGENCE_ALGORITHMS: tuple[str, ...] = ("htl", "liu-li")
@@ -22,6 +23,8 @@ class RunConfig:
     algorithms: tuple[str, ...] = ()  # empty: every registered algorithm
     fingers: tuple[int, ...] = (2, 3, 4, 5, 6)
     count: int = 10  # problems per set and number of fingers
+    scaling_count: int = 2  # scaling set: grasps per number of contacts
+    near_singular_count: int = 2  # near-singular set: singular grasps, each at every distance
     repeat: int = 5
     settings: tuple[str, ...] = DEFAULT_SETTINGS
     seed: int = 0

@@ -17,13 +17,14 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from gfobench import algorithms
 from gfobench.algorithms.base import Solver, SolveResult
 from gfobench.bench import storage
 from gfobench.bench.config import USER_SET, RunConfig
 from gfobench.bench.measure import ReferenceCache, check, measure
 from gfobench.bench.settings import Setting
 from gfobench.errors import InvalidProblem
-from gfobench.problems.generators import generate
+from gfobench.problems.generators import SCALING_CONTACTS, generate
 from gfobench.problems.io import load_problems
 from gfobench.problems.problem import GraspProblem
 
@@ -104,6 +105,10 @@ def build_cases(config: RunConfig) -> list[Case]:
             continue
         if s == "paper":
             problems = generate("paper", None, config.seed)
+        elif s == "scaling":
+            problems = generate(s, config.scaling_count * len(SCALING_CONTACTS), config.seed)
+        elif s == "near-singular":
+            problems = generate(s, config.near_singular_count, config.seed)
         else:
             fingers = set_fingers(s, config.fingers)
             if not fingers:
@@ -147,6 +152,12 @@ def result_row(case: Case, algorithm: str, setting: Setting, repetition: int,
 Task = tuple[str, Setting, Case, list[int]]
 
 
+def runs_on(algorithm: str, case: Case) -> bool:
+    """False where the algorithm declares the problem too large (``Solver.max_contacts``)."""
+    limit = algorithms.solver_class(algorithm).max_contacts
+    return limit is None or case.problem.k <= limit
+
+
 def grid_tasks(cases: Sequence[Case], algs: Sequence[str], settings: Sequence[Setting],
                repeat: int, done: set[tuple]) -> list[Task]:
     """(algorithm, setting, case, repetitions still to measure), algorithm-major."""
@@ -154,6 +165,8 @@ def grid_tasks(cases: Sequence[Case], algs: Sequence[str], settings: Sequence[Se
     for a in algs:
         for s in settings:
             for c in cases:
+                if not runs_on(a, c):
+                    continue
                 todo = [r for r in range(repeat)
                         if (c.name, c.set, a, s.name, r) not in done]
                 if todo:
@@ -163,7 +176,7 @@ def grid_tasks(cases: Sequence[Case], algs: Sequence[str], settings: Sequence[Se
 
 def grid_keys(config: RunConfig, cases: Sequence[Case], algs: Sequence[str]) -> set[tuple]:
     return {(c.name, c.set, a, s, r) for a in algs for s in config.settings for c in cases
-            for r in range(config.repeat)}
+            if runs_on(a, c) for r in range(config.repeat)}
 
 
 def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],

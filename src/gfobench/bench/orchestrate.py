@@ -75,7 +75,8 @@ def algorithm_info(name: str) -> dict:
     return {"description": cls.description, "stopping": cls.stopping,
             "maxdet": bool(solver.maxdet), "strict": bool(solver.strict),
             "exact_cones": bool(solver.exact_cones), "warm_start": str(cls.warm_start),
-            "default_max_iter": int(cls.default_max_iter)}
+            "default_max_iter": int(cls.default_max_iter),
+            "max_contacts": cls.max_contacts}
 
 
 def make_solver(name: str) -> Solver:

@@ -8,6 +8,8 @@ SET_DOC = {
     "singular": "force-closure grasps of 3-6 fingers where HTL phase I is singular",
     "infeasible": "grasps that cannot hold their wrench",
     "trajectory": "the rolling experiment: 8 s at 1 kHz, 3 fingers (per-step latency)",
+    "scaling": "force-closure grasps of 3, 4, 6, 8, 12, 16, 24, 30 contacts",
+    "near-singular": "singular grasps perturbed by 1e-1 ... 1e-6, the trajectory's last second",
 }
 
 

@@ -7,7 +7,8 @@ from dataclasses import replace
 
 from gfobench.errors import UsageError
 
-QUICK = {"count": 1, "repeat": 3, "settings": ("mid",), "trajectory_budget_s": 0.5,
+QUICK = {"count": 1, "scaling_count": 1, "near_singular_count": 1, "repeat": 3,
+         "settings": ("mid",), "trajectory_budget_s": 0.5,
          "time_limit_cap": 0.25}
 
 
