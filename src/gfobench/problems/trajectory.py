@@ -89,6 +89,24 @@ class Trajectory:
         """The object's translation along z (m) at a step."""
         return np.array([0.0, 0.0, self.travel * self.progress(step)])
 
+    @property
+    def wrench(self) -> np.ndarray:
+        """f_o (constant: the object only translates)."""
+        return paper.experiment_wrench(self.mass)
+
+    def contact_arrays(self, step: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(positions, inward normals, tangents t1), (k, 3) each, at a step: the contact
+        kinematics of a control step as arrays (the frames of ``paper.sphere_grasp``)."""
+        uv = self.coords(step)
+        cu, su, cv, sv = np.cos(uv[:, 0]), np.sin(uv[:, 0]), np.cos(uv[:, 1]), np.sin(uv[:, 1])
+        p = self.radius * np.column_stack((cu * cv, -cu * sv, su))
+        t1 = np.column_stack((-su * cv, su * sv, cu))
+        t2 = np.column_stack((sv, cv, np.zeros_like(cv)))
+        n = np.column_stack((t1[:, 1] * t2[:, 2] - t1[:, 2] * t2[:, 1],
+                             t1[:, 2] * t2[:, 0] - t1[:, 0] * t2[:, 2],
+                             t1[:, 0] * t2[:, 1] - t1[:, 1] * t2[:, 0]))
+        return p, n, t1
+
     def problem(self, step: int) -> GraspProblem:
         """The grasp at a step: the contact kinematics a control step recomputes."""
         step = self._step(step)

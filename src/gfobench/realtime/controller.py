@@ -1,0 +1,136 @@
+"""``GraspController``: the forces of a hand at every control step.
+
+Built once from what does not change while the contacts roll (the contact models, mu,
+mu_torsion, the weights e0, the algorithm and its tolerance); ``step`` takes the contact
+positions and inward normals of the new configuration (object frame O) and the wrench
+f_o, rebuilds the grasp data, and solves warm-started from the previous step's forces.
+
+For ``maxdet-kkt`` (the default) the whole step (grasp map, validation, Newton) is one
+compiled call; other algorithms go through a GraspProblem and ``Solver.solve``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from gfobench import algorithms
+from gfobench.algorithms.base import Solver, Status
+from gfobench.errors import InvalidProblem
+from gfobench.kernels import grasp as kgrasp
+from gfobench.problems.contact import Contact, ContactModel, parse_model
+from gfobench.problems.problem import GraspProblem
+
+_CODE = {ContactModel.FPC: 0, ContactModel.PCWF: 1, ContactModel.SFCE: 2}
+_FIELD = {kgrasp.BAD_POSITION: "position (finite, |value| <= 1e9 m)",
+          kgrasp.BAD_NORMAL: "normal (finite, nonzero)",
+          kgrasp.BAD_TANGENT: "tangent (finite, not along the normal)"}
+
+
+@dataclass
+class ControlStep:
+    """The forces of one control step."""
+
+    x: np.ndarray | None  # per contact (x_t1, x_t2, x_n[, x_tau]) in its frame [t1, t2, n]
+    forces: np.ndarray | None  # (k, 4): [fx, fy, fz, torsion] per contact in the frame O
+    status: Status
+    iterations: int
+    objective: float  # phi(x); inf without forces
+    time_s: float  # the whole step: grasp data and solve
+    message: str = ""
+
+
+class GraspController:
+    """Forces at every control step for one hand (fixed contact models and friction).
+
+    ``models``: per contact a ContactModel or its name; ``mu``: per contact (or one value);
+    ``mu_torsion``: per contact [m] (SFCE only; None elsewhere); ``e0``: the weights of phi
+    (default 1 on every normal force); ``algorithm`` / ``tol`` / ``max_iter`` /
+    ``time_limit`` / ``options`` as for ``gfobench.solve``.
+    """
+
+    def __init__(self, models: Sequence[ContactModel | str], mu: float | Sequence[float],
+                 mu_torsion: Sequence[float | None] | None = None,
+                 e0: Sequence[float] | None = None, *, algorithm: str = "maxdet-kkt",
+                 tol: float | None = 1e-6, max_iter: int | None = None,
+                 time_limit: float | None = None, **options: object) -> None:
+        self.models = tuple(parse_model(m, f"contact {i}") for i, m in enumerate(models))
+        k = len(self.models)
+        if k == 0:
+            raise InvalidProblem("models: a grasp needs at least one contact")
+        mus = [float(mu)] * k if np.isscalar(mu) else list(mu)  # type: ignore[arg-type]
+        mts = list(mu_torsion) if mu_torsion is not None else [None] * k
+        if len(mus) != k or len(mts) != k:
+            raise InvalidProblem(f"mu and mu_torsion need one value per contact ({k})")
+        # the contacts' friction validated once, by the rules of problem files
+        self._template = tuple(Contact.create([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], m, a, t,
+                                              index=i)
+                               for i, (m, a, t) in enumerate(zip(self.models, mus, mts,
+                                                                 strict=True)))
+        self.k = k
+        self.n = sum(m.size for m in self.models)
+        self.e0 = None if e0 is None else np.asarray(e0, float)
+        self.solver: Solver = algorithms.get(algorithm, **options)
+        self.algorithm = algorithm
+        self.tol, self.max_iter, self.time_limit = tol, max_iter, time_limit
+        self._model = np.array([_CODE[m] for m in self.models], dtype=np.int64)
+        self._off = np.zeros(k + 1, dtype=np.int64)
+        self._off[1:] = np.cumsum([m.size for m in self.models])
+        self._no_tangents = np.full((k, 3), np.nan)
+        self.x_prev: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the previous forces: the next step is solved cold."""
+        self.x_prev = None
+
+    def _arrays(self, positions: object, normals: object, tangents: object
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        out = []
+        for name, v in (("positions", positions), ("normals", normals),
+                        ("tangents", tangents)):
+            if v is None:
+                out.append(self._no_tangents)
+                continue
+            a = np.asarray(v, dtype=float)
+            if a.shape != (self.k, 3):
+                raise InvalidProblem(f"{name} must be {self.k} x 3 (one row per contact), "
+                                     f"got shape {a.shape}")
+            out.append(a)
+        return out[0], out[1], out[2]
+
+    def problem(self, positions: object, normals: object, wrench: object,
+                tangents: object = None) -> GraspProblem:
+        """The GraspProblem of one configuration (validated, with named errors)."""
+        P, N, T = self._arrays(positions, normals, tangents)
+        contacts = tuple(Contact.create(P[i], N[i], c.model, c.mu, c.mu_torsion,
+                                        None if np.isnan(T[i, 0]) else T[i], index=i)
+                         for i, c in enumerate(self._template))
+        return GraspProblem(contacts, wrench, self.e0, "control-step")
+
+    def step(self, positions: object, normals: object, wrench: object,
+             tangents: object = None) -> ControlStep:
+        """Forces for a new configuration, warm-started from the previous step's."""
+        t0 = time.perf_counter()
+        P, N, T = self._arrays(positions, normals, tangents)
+        G = np.empty((6, self.n))
+        frames = np.empty((self.k, 3, 3))
+        bad = np.zeros(1, dtype=np.int64)
+        code = kgrasp.grasp_map(P, N, T, self._model, self._off, G, frames, bad)
+        if code != kgrasp.OK:
+            raise InvalidProblem(f"contact {int(bad[0])}: {_FIELD[code]}")
+        problem = self.problem(P, N, wrench, None if T is self._no_tangents else T)
+        res = self.solver.solve(problem, start=self.x_prev, tol=self.tol,
+                                max_iter=self.max_iter, time_limit=self.time_limit)
+        if res.x is not None:
+            self.x_prev = res.x
+        forces = None
+        if res.x is not None:
+            forces = np.empty((self.k, 4))
+            kgrasp.world_forces(res.x, self._model, self._off, frames, forces)
+        return ControlStep(res.x, forces, res.status, res.iterations,
+                           res.objective if res.x is not None else math.inf,
+                           time.perf_counter() - t0, res.message)
