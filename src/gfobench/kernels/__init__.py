@@ -1,1 +1,1 @@
-"""Compiled (numba) kernels: closed forms per contact block and the null-space algorithms."""
+"""Compiled (numba) kernels: closed-form cone blocks and the max-det KKT Newton."""
