@@ -101,7 +101,7 @@ def min_norm_weights(K, p, lam, S, A, beta, Klam):
                 return major  # round-off: the best point is in the corral already
         S[ns] = jmin
         ns += 1
-        for minor in range(p + 1):
+        for _minor in range(p + 1):
             if not _affine_minimizer(K, S, ns, A, beta):
                 return -1
             theta = 1.0

@@ -1,0 +1,49 @@
+"""Keeps numba's on-disk cache of the kernels consistent with their sources.
+
+numba keys a cached function on its own file only: a kernel whose callee in another module
+(cones.py, say, after a merge) changed would load stale machine code.  ``ensure_fresh``
+drops every cached kernel of this package when the digest of its sources changes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+HERE = Path(__file__).parent
+STAMP = "kernels-sources.sha1"
+
+
+def sources_digest() -> str:
+    """sha1 over the names and contents of this package's compiled modules."""
+    h = hashlib.sha1()
+    for f in sorted(HERE.glob("*.py")):
+        text = f.read_bytes()
+        if b"njit" in text or b"intrinsic" in text:
+            h.update(f.name.encode())
+            h.update(text)
+    return h.hexdigest()
+
+
+def ensure_fresh(dispatcher) -> bool:
+    """Delete the cache files next to ``dispatcher``'s if the sources changed since they
+    were written; True if it deleted them.  Call before any kernel is loaded."""
+    cache = getattr(dispatcher, "_cache", None)
+    path = getattr(cache, "_cache_path", None)
+    if path is None:
+        return False
+    path, digest = Path(path), sources_digest()
+    stamp = path / STAMP
+    try:
+        if stamp.read_text() == digest:
+            return False
+    except OSError:
+        pass
+    try:
+        for f in list(path.glob("*.nbi")) + list(path.glob("*.nbc")):
+            f.unlink(missing_ok=True)
+        path.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:  # a read-only install: numba then caches elsewhere or not at all
+        return False
+    return True
