@@ -7,39 +7,55 @@ import math
 
 from numba import njit
 
+FAST = {"reassoc", "contract"}  # reorder sums (SIMD), keep inf / NaN semantics
 
-@njit(cache=True)
+
+@njit(cache=True, fastmath=FAST)
+def dot(a, b, n):
+    """sum a[:n] * b[:n]."""
+    s = 0.0
+    for i in range(n):
+        s += a[i] * b[i]
+    return s
+
+
+@njit(cache=True, fastmath=FAST)
 def cholesky(A, m):
-    """A[:m, :m] = L L^T in place (L in the lower triangle); False if not positive definite."""
+    """A[:m, :m] = L L^T in place (L in the lower triangle, read from the lower triangle);
+    False if not positive definite.  Left-looking: the inner loops are row dot products."""
     for j in range(m):
-        d = A[j, j]
+        rj = A[j]
+        d = rj[j]
         for p in range(j):
-            d -= A[j, p] * A[j, p]
+            d -= rj[p] * rj[p]
         if not d > 0.0:  # also NaN
             return False
         d = math.sqrt(d)
-        A[j, j] = d
+        rj[j] = d
         for i in range(j + 1, m):
-            s = A[i, j]
+            ri = A[i]
+            s = ri[j]
             for p in range(j):
-                s -= A[i, p] * A[j, p]
-            A[i, j] = s / d
+                s -= ri[p] * rj[p]
+            ri[j] = s / d
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FAST)
 def cho_solve(L, m, b, out):
     """out = (L L^T)^-1 b for the factor of ``cholesky``; out may be b."""
-    for i in range(m):
+    for i in range(m):  # L z = b
+        ri = L[i]
         s = b[i]
         for p in range(i):
-            s -= L[i, p] * out[p]
-        out[i] = s / L[i, i]
-    for i in range(m - 1, -1, -1):
-        s = out[i]
-        for p in range(i + 1, m):
-            s -= L[p, i] * out[p]
-        out[i] = s / L[i, i]
+            s -= ri[p] * out[p]
+        out[i] = s / ri[i]
+    for i in range(m - 1, -1, -1):  # L^T x = z, by columns of L^T (rows of L)
+        ri = L[i]
+        out[i] /= ri[i]
+        z = out[i]
+        for p in range(i):
+            out[p] -= ri[p] * z
 
 
 @njit(cache=True)

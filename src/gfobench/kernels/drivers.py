@@ -17,7 +17,7 @@ import numpy as np
 
 from gfobench.algorithms.base import Deadline
 from gfobench.algorithms.newton import GradientOutput, NewtonOutput, Phase1Output
-from gfobench.kernels import ascent, nullspace
+from gfobench.kernels import ascent, nullspace, rank
 from gfobench.problems.grasp import BlockLMI
 
 STATUS = ("optimal", "max_iter", "time_limit", "failed", "infeasible")
@@ -138,3 +138,18 @@ def min_eig_ascent(lmi: BlockLMI, x0: np.ndarray, V: np.ndarray, y0: np.ndarray 
         msg = f"lambda_min = {lam:.3e} after {N} steps"
     path = list(zip(Y[:npath], LY[:npath].tolist(), strict=True)) if record else []
     return GradientOutput(status, y, lam, k, msg, path)
+
+
+def singular_direction(lmi: BlockLMI, V: np.ndarray, rtol: float = 1e-9) -> np.ndarray | None:
+    """The rank test (grasp.singular_direction): None if phase I is nonsingular, else y_I
+    with Q(V y_I) = I."""
+    blk, par = contact_arrays(lmi)
+    V = _f64(V)
+    y_I = np.empty(V.shape[1])
+    return y_I if rank.singular_direction(blk, par, V, float(rtol), y_I) else None
+
+
+def min_eig(lmi: BlockLMI, x: np.ndarray) -> float:
+    """lambda_min(Q(x)) (BlockLMI.min_eig)."""
+    blk, par = contact_arrays(lmi)
+    return float(rank.lambda_min(blk, par, _f64(x)))

@@ -5,7 +5,8 @@ Arrays in, arrays out.  A contact list is ``blk`` (k, 3) int64 rows (model code,
 x_i, n_i) in the group order of BlockLMI (sizes ascending) and ``par`` (k, 2) rows (mu,
 c = mu / mu_t).  Work arrays are allocated once per call, before the iteration loop.
 Deadlines: ``t_end`` in perf_counter seconds (inf: none), polled once per iteration.
-The y-Hessian V^T H V is summed from the n_i x n_i blocks, then factored by a plain Cholesky.
+The y-Hessian V^T H V = V^T (H V) comes from the n_i x n_i blocks and row dot products, then
+a plain-loop Cholesky.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from numba import types as nt
 
 from gfobench.kernels.clock import monotonic
 from gfobench.kernels.cones import min_eig as block_min_eig
-from gfobench.kernels.dense import cho_solve, cholesky
+from gfobench.kernels.dense import cho_solve, cholesky, dot
 from gfobench.kernels.shifted import grad_hess_shifted, logdet_shifted
 
 OPTIMAL, MAX_ITER, TIME_LIMIT, FAILED, INFEASIBLE = 0, 1, 2, 3, 4
@@ -37,10 +38,7 @@ def affine(x0, V, y, x):
     """x = x0 + V y."""
     n, m = V.shape
     for i in range(n):
-        s = x0[i]
-        for j in range(m):
-            s += V[i, j] * y[j]
-        x[i] = s
+        x[i] = x0[i] + dot(V[i], y, m)
 
 
 @njit(cache=True)
@@ -77,14 +75,11 @@ def _line_search(blk, par, w, x, dx, tau, t, dt, f, lam2, xt, xs):
 
 
 @njit(cache=True)
-def _derivs(blk, par, V, w, x, t, gz, Hz, xs, gb, Hb, hb, T):
-    """gz[:m] = V^T (w + g), lower triangle of Hz[:m, :m] = V^T H V, Hz[m, :m] = V^T H_xt
-    for g, H of -log det (Q(x) + t I); returns (ok, g_t, H_tt)."""
-    m = V.shape[1]
-    for j in range(m + 1):
-        gz[j] = 0.0
-        for l in range(j + 1):
-            Hz[j, l] = 0.0
+def _derivs(blk, par, Vt, w, x, t, gz, Hz, xs, gb, Hb, hb, TT, gw, hw):
+    """For g, H of -log det (Q(x) + t I): gz[:m] = V^T (w + g), lower triangle of
+    Hz[:m, :m] = V^T H V, Hz[m, :m] = V^T H_xt; returns (ok, g_t, H_tt).  Vt = V^T;
+    TT (m, n) receives (H V)^T, gw, hw (n) w + g and H_xt."""
+    m, n = Vt.shape
     gt, htt = 0.0, 0.0
     for b in range(blk.shape[0]):
         o, sz = blk[b, 1], blk[b, 2]
@@ -95,25 +90,32 @@ def _derivs(blk, par, V, w, x, t, gz, Hz, xs, gb, Hb, hb, T):
         gt += gti
         htt += htti
         for a in range(sz):
+            gw[o + a] = w[o + a] + gb[a]
+            hw[o + a] = hb[a]
             for l in range(m):
                 s = 0.0
                 for c in range(sz):
-                    s += Hb[a, c] * V[o + c, l]
-                T[a, l] = s
-        for j in range(m):
-            s, sh = 0.0, 0.0
-            for a in range(sz):
-                s += V[o + a, j] * (w[o + a] + gb[a])
-                sh += V[o + a, j] * hb[a]
-            gz[j] += s
-            Hz[m, j] += sh
-            for l in range(j + 1):
-                s = 0.0
-                for a in range(sz):
-                    s += T[a, j] * V[o + a, l]
-                Hz[j, l] += s
+                    s += Hb[a, c] * Vt[l, o + c]
+                TT[l, o + a] = s
+    for j in range(m):
+        vj = Vt[j]
+        gz[j] = dot(vj, gw, n)
+        Hz[m, j] = dot(vj, hw, n)
+        for l in range(j, m):
+            Hz[l, j] = dot(vj, TT[l], n)
     Hz[m, m] = htt
     return True, gt, htt
+
+
+@njit(cache=True)
+def _trace_inv(blk, par, x, t, xs, gb, Hb, hb):
+    """tr (Q(x) + t I)^-1 = -g_t."""
+    tr = 0.0
+    for b in range(blk.shape[0]):
+        o, sz = blk[b, 1], blk[b, 2]
+        tr -= grad_hess_shifted(blk[b, 0], par[b, 0], par[b, 1], x[o:o + sz], t, xs, gb, Hb,
+                                hb)[1]
+    return tr
 
 
 @njit(nt.Tuple((I8, I8, I8, F8, F8, I8))(
@@ -126,8 +128,9 @@ def maxdet_newton(blk, par, x0, V, w, y0, tol, max_iter, t_end, t_start, record,
     Returns (status, why, iterations, phi, lambda^2, number of iterates recorded)."""
     n, m = V.shape
     gz, dz, dx = np.empty(m + 1), np.empty(m + 1), np.empty(n)
-    Hz, T = np.empty((m + 1, m + 1)), np.empty((4, m))
-    xt, xs, gb, Hb, hb = np.empty(n), np.empty(4), np.empty(4), np.empty((4, 4)), np.empty(4)
+    Hz, Vt, TT = np.empty((m + 1, m + 1)), np.ascontiguousarray(V.T), np.empty((m, n))
+    xt, gw, hw = np.empty(n), np.empty(n), np.empty(n)
+    xs, gb, Hb, hb = np.empty(4), np.empty(4), np.empty((4, 4)), np.empty(4)
     zero = np.zeros(n)
     for j in range(m):
         y[j] = y0[j]
@@ -142,7 +145,7 @@ def maxdet_newton(blk, par, x0, V, w, y0, tol, max_iter, t_end, t_start, record,
         return FAILED, 1, 0, f, 0.0, nrec
     lam2 = 0.0
     for k in range(max_iter + 1):
-        ok = _derivs(blk, par, V, w, x, 0.0, gz, Hz, xs, gb, Hb, hb, T)[0]
+        ok = _derivs(blk, par, Vt, w, x, 0.0, gz, Hz, xs, gb, Hb, hb, TT, gw, hw)[0]
         if not (ok and cholesky(Hz, m)):
             return FAILED, 2, k, f, lam2, nrec
         cho_solve(Hz, m, gz, dz)
@@ -159,10 +162,7 @@ def maxdet_newton(blk, par, x0, V, w, y0, tol, max_iter, t_end, t_start, record,
         if monotonic() > t_end:
             return TIME_LIMIT, 0, k, f, lam2, nrec
         for i in range(n):
-            s = 0.0
-            for j in range(m):
-                s += V[i, j] * dz[j]
-            dx[i] = s
+            dx[i] = dot(V[i], dz, m)
         s, fn = _line_search(blk, par, w, x, dx, 0.0, 0.0, 0.0, f, lam2, xt, xs)
         if s < 0.0:
             st = OPTIMAL if lam2 < 1e-10 * max(1.0, abs(f)) else FAILED
@@ -197,8 +197,9 @@ def htl_phase1(blk, par, x0, V, max_iter, t_end, mu, record, Y, TY, y):
     Returns (status, why, iterations, t, the certified bound t - l0 / tau, path length)."""
     n, m = V.shape
     gz, dz, dx, x = np.empty(m + 1), np.empty(m + 1), np.empty(n), np.empty(n)
-    Hz, T = np.empty((m + 1, m + 1)), np.empty((4, m))
-    xt, xs, gb, Hb, hb = np.empty(n), np.empty(4), np.empty(4), np.empty((4, 4)), np.empty(4)
+    Hz, Vt, TT = np.empty((m + 1, m + 1)), np.ascontiguousarray(V.T), np.empty((m, n))
+    xt, gw, hw = np.empty(n), np.empty(n), np.empty(n)
+    xs, gb, Hb, hb = np.empty(4), np.empty(4), np.empty((4, 4)), np.empty(4)
     zero = np.zeros(n)
     l0 = n
     for j in range(m):
@@ -216,7 +217,7 @@ def htl_phase1(blk, par, x0, V, max_iter, t_end, mu, record, Y, TY, y):
     t = -lam0 + 0.1 * scale
     for i in range(n):
         x[i] = x0[i]
-    tau = -_derivs(blk, par, V, zero, x, t, gz, Hz, xs, gb, Hb, hb, T)[1]
+    tau = _trace_inv(blk, par, x, t, xs, gb, Hb, hb)
     ld = -_value(blk, par, zero, x, zero, 0.0, 0.0, t, 0.0, xt, xs)
     nrec = 0
     if record:
@@ -227,7 +228,7 @@ def htl_phase1(blk, par, x0, V, max_iter, t_end, mu, record, Y, TY, y):
     while it < max_iter:
         if monotonic() > t_end:
             return TIME_LIMIT, 0, it, t, 0.0, nrec
-        ok, gt, _ = _derivs(blk, par, V, zero, x, t, gz, Hz, xs, gb, Hb, hb, T)
+        ok, gt, _ = _derivs(blk, par, Vt, zero, x, t, gz, Hz, xs, gb, Hb, hb, TT, gw, hw)
         if not (ok and cholesky(Hz, m + 1)):
             return FAILED, 2, it, t, 0.0, nrec
         while True:  # the derivatives do not depend on tau: raise it without new ones
@@ -248,10 +249,7 @@ def htl_phase1(blk, par, x0, V, max_iter, t_end, mu, record, Y, TY, y):
                 break
             tau *= mu
         for i in range(n):
-            s = 0.0
-            for j in range(m):
-                s += V[i, j] * dz[j]
-            dx[i] = s
+            dx[i] = dot(V[i], dz, m)
         dt = dz[m]
         s, fn = _line_search(blk, par, zero, x, dx, tau, t, dt, tau * t - ld, lam2, xt, xs)
         if s < 0.0:
