@@ -202,3 +202,18 @@ def test_stale_cache_is_dropped(tmp_path):
     assert ensure_fresh(Fake) is True
     assert not (tmp_path / "nullspace.f-1.py311.nbi").exists()
     assert ensure_fresh(Fake) is False
+
+
+def test_rank_test_kernel_matches_numpy():
+    problems = [*PROBLEMS, *generate("trajectory", count=40), *generate("singular", count=6)]
+    singular = 0
+    for p in problems:
+        a, b = singular_direction(p.lmi, p.V), drivers.singular_direction(p.lmi, p.V)
+        assert (a is None) == (b is None), p.name
+        if a is not None:
+            singular += 1
+            np.testing.assert_allclose(b, a, rtol=1e-8, atol=1e-10)
+            np.testing.assert_allclose(p.Q(p.V @ b), np.eye(p.n), atol=1e-9)
+        assert drivers.min_eig(p.lmi, p.x0) == pytest.approx(p.min_eig(p.x0), rel=1e-12,
+                                                             abs=1e-12)
+    assert singular >= 6

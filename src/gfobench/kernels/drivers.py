@@ -41,6 +41,16 @@ def contact_arrays(lmi: BlockLMI) -> tuple[np.ndarray, np.ndarray]:
     return b, p
 
 
+_NO_ROWS, _NO_TIMES = np.empty((0, 0)), np.empty(0)  # record=False: nothing is written
+
+
+def _records(record: bool, rows: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """The per-iterate output arrays, allocated once before the kernel's loop."""
+    if not record:
+        return _NO_ROWS, _NO_TIMES
+    return np.empty((rows, width)), np.empty(rows)
+
+
 def _f64(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
@@ -58,8 +68,7 @@ def maxdet_newton(lmi: BlockLMI, x0: np.ndarray, V: np.ndarray, w: np.ndarray,
     blk, par = contact_arrays(lmi)
     x0, V = _f64(x0), _f64(V)
     n, m = V.shape
-    rows = max_iter + 1 if record else 0
-    X, TX = np.empty((rows, n)), np.empty(rows)
+    X, TX = _records(record, max_iter + 1, n)
     y, x = np.empty(m), np.empty(n)
     st, why, k, f, lam2, nrec = nullspace.maxdet_newton(
         blk, par, x0, V, _f64(w), _f64(y0), float(tol), int(max_iter), _t_end(deadline),
@@ -77,7 +86,7 @@ def maxdet_newton(lmi: BlockLMI, x0: np.ndarray, V: np.ndarray, w: np.ndarray,
         msg = "time limit reached"
     else:
         msg = f"no convergence in {max_iter} steps"
-    iterates = list(zip(TX[:nrec].tolist(), X[:nrec], strict=True))
+    iterates = list(zip(TX[:nrec].tolist(), X[:nrec], strict=True)) if nrec else []
     return NewtonOutput(status, y, x, k, f, msg, iterates)
 
 
@@ -89,8 +98,7 @@ def htl_phase1(lmi: BlockLMI, x0: np.ndarray, V: np.ndarray, *, max_iter: int = 
     blk, par = contact_arrays(lmi)
     x0, V = _f64(x0), _f64(V)
     m = V.shape[1]
-    rows = max_iter + 1 if record else 0
-    Y, TY = np.empty((rows, m)), np.empty(rows)
+    Y, TY = _records(record, max_iter + 1, m)
     y = np.empty(m)
     st, why, it, t, bound, npath = nullspace.htl_phase1(
         blk, par, x0, V, int(max_iter), _t_end(deadline), float(mu), record, Y, TY, y)
@@ -123,8 +131,7 @@ def min_eig_ascent(lmi: BlockLMI, x0: np.ndarray, V: np.ndarray, y0: np.ndarray 
     x0, V = _f64(x0), _f64(V)
     m = V.shape[1]
     y0 = np.zeros(m) if y0 is None else _f64(y0)
-    rows = N + 1 if record else 0
-    Y, LY = np.empty((rows, m)), np.empty(rows)
+    Y, LY = _records(record, N + 1, m)
     y = np.empty(m)
     st, k, lam, norm, npath = ascent.min_eig_ascent(
         blk, par, x0, V, y0, 0.0 if h is None else float(h), h is None, float(delta), int(N),
