@@ -217,3 +217,19 @@ def test_rank_test_kernel_matches_numpy():
         assert drivers.min_eig(p.lmi, p.x0) == pytest.approx(p.min_eig(p.x0), rel=1e-12,
                                                              abs=1e-12)
     assert singular >= 6
+
+
+def test_no_internal_forces():
+    """m = 0: Newton stops at once, phase I and Algorithm 1 decide on x0 alone (the numpy
+    least-norm point fails on an empty gradient; the kernel reports failed)."""
+    p = experiment()
+    V0 = np.zeros((p.n, 0))
+    x = p.x0 + p.V @ drivers.htl_phase1(p.lmi, p.x0, p.V).y
+    for impl in (numpy_impl, drivers):
+        a = impl.maxdet_newton(p.lmi, x, V0, p.weights, np.zeros(0), deadline=Deadline(None),
+                               **NEWTON)
+        assert a.status == "optimal" and a.iterations == 0
+        assert impl.htl_phase1(p.lmi, p.x0, V0).status == "infeasible"
+        assert impl.min_eig_ascent(p.lmi, p.x0, V0, h=5.0).status == "failed"
+    assert drivers.min_eig_ascent(p.lmi, p.x0, V0).status == "failed"
+    assert drivers.singular_direction(p.lmi, V0) is None
