@@ -3,7 +3,11 @@
 numba has no ``time.perf_counter`` in nopython mode.  On Linux ``perf_counter`` reads
 CLOCK_MONOTONIC, so ``monotonic()`` here is on the same scale: a kernel gets the absolute
 deadline ``t_end`` (perf_counter seconds, inf for none) and polls it each iteration (~25 ns).
-The call is emitted as an external symbol, so kernels using it stay cacheable.
+The call is emitted as an external symbol, so kernels using it stay cacheable (a ctypes
+function pointer would be a dynamic global, which numba refuses to cache).  The alternative,
+a kernel that runs a bounded number of iterations per call with Python polling between the
+chunks, would have to carry the algorithms' state (tau, the Polyak target) across calls and
+pay a dispatch per chunk.  Linux only (``SUPPORTED``); ``check()`` compares the clocks.
 """
 
 from __future__ import annotations

@@ -3,8 +3,17 @@ min_eig_ascent on the compiled kernels: same signatures and return dataclasses.
 
 The contact list is converted once per BlockLMI (off-line: it depends only on the contact
 models) to the kernels' flat arrays; x0, V and w are passed as they are (float64,
-C-contiguous).  ``record=False`` skips the history (the iterates or the path), which is what
-a timed solve wants; the default keeps the numpy versions' output.
+C-contiguous).  ``record=False`` (an extra keyword) skips the history (the iterates or the
+path), which is what a timed solve wants; the default keeps the numpy versions' output.
+
+Deadlines: the kernels poll ``Deadline.t_end`` each iteration on clock.monotonic (the
+perf_counter clock, read in nopython code), so a solve overshoots its limit by at most one
+iteration (about 0.1 ms at 30 contacts, 1.3 ms at 60).  The rank test is one SVD and cannot
+be interrupted (0.5-1 ms at 30 contacts, 4 ms at 60).  The kernels are compiled or loaded
+from numba's cache when this module is imported, never inside a timed call.
+
+Also here: ``singular_direction`` (the rank test) and ``min_eig``, which a whole liu-li / htl
+solve needs besides the three algorithms.
 """
 
 from __future__ import annotations
