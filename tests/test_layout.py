@@ -15,6 +15,7 @@ LAYERS = [
     {"gfobench.errors", "gfobench.version", "gfobench.threads"},
     {"gfobench.problems", "gfobench.kernels"},
     {"gfobench.algorithms"},
+    {"gfobench.realtime"},
     {"gfobench.reference", "gfobench.verify", "gfobench.certificate"},
     {"gfobench.bench"},
     {"gfobench.report"},

@@ -52,7 +52,7 @@ def test_experiment_converges_within_ten_newton_steps_from_phase1():
     assert r.status == "optimal"
     assert r.iterations <= 10  # the paper reports six steps with MAXDET
     # the optimum satisfies the KKT condition V^T (e0 - grad log det Q(x)) = 0
-    from gfobench.algorithms.barrier import logdet_derivs
+    from oracles.numpy_nullspace import logdet_derivs
 
     r = gfobench.solve(p, "htl")  # default tol: decrement^2/2 <= 1e-12
     g, _, _ = logdet_derivs(p.lmi, r.x)

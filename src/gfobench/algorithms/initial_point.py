@@ -16,7 +16,7 @@ import numpy as np
 from gfobench.algorithms.algorithm1 import min_eig_ascent
 from gfobench.algorithms.base import Deadline, Status
 from gfobench.algorithms.newton import htl_phase1
-from gfobench.problems.grasp import singular_direction
+from gfobench.kernels.blocks import min_eig, singular_direction
 from gfobench.problems.problem import GraspProblem
 
 OnSingular = Literal["gradient", "fail"]
@@ -42,7 +42,7 @@ def warm_start(problem: GraspProblem, start: np.ndarray | None) -> np.ndarray | 
     if start.shape != (problem.n,) or not np.all(np.isfinite(start)):
         return None
     y = problem.V.T @ (start - problem.x0)
-    return y if problem.min_eig(problem.x0 + problem.V @ y) > 0 else None
+    return y if min_eig(problem.lmi, problem.x0 + problem.V @ y) > 0 else None
 
 
 def infeasible_balance(problem: GraspProblem) -> InitialPoint | None:
@@ -51,14 +51,15 @@ def infeasible_balance(problem: GraspProblem) -> InitialPoint | None:
         return InitialPoint(Status.INFEASIBLE, None, None, "none", 0,
                             f"G x = f_o has no solution (rank G = {problem.rank_G}, "
                             f"residual {problem.reduction.balance_residual:.2e})")
-    if problem.V.shape[1] == 0 and problem.min_eig(problem.x0) <= 0:
+    if problem.V.shape[1] == 0 and min_eig(problem.lmi, problem.x0) <= 0:
         return InitialPoint(Status.INFEASIBLE, None, None, "none", 0,
                             "no internal forces and the unique x0 is not inside the cones")
     return None
 
 
 def _phase1(problem: GraspProblem, deadline: Deadline | None, max_iter: int) -> InitialPoint:
-    ph = htl_phase1(problem.lmi, problem.x0, problem.V, max_iter=max_iter, deadline=deadline)
+    ph = htl_phase1(problem.lmi, problem.x0, problem.V, max_iter=max_iter, deadline=deadline,
+                    record=False)
     x = problem.x0 + problem.V @ ph.y if ph.status == Status.OPTIMAL else None
     return InitialPoint(Status(ph.status), x, ph.y, "phase1", ph.iterations, ph.message)
 
@@ -77,14 +78,15 @@ def gradient_point(
     phase I decides whether the grasp is infeasible (lambda_min(Q~) is concave, so a stall
     suggests it; only phase I certifies it)."""
     gr = min_eig_ascent(problem.lmi, problem.x0, problem.V, y0, h=h, delta=delta, N=max_iter,
-                        deadline=deadline)
+                        deadline=deadline, record=False)
     prefix = f"gradient method from y(0) = {label}: " if label else ""
     if gr.status == Status.OPTIMAL:
         return InitialPoint(Status.OPTIMAL, problem.x0 + problem.V @ gr.y, gr.y, "gradient",
                             gr.iterations, prefix + gr.message, gr.lam)
     status, msg = Status(gr.status), prefix + gr.message
-    if not problem.singular:
-        ph = htl_phase1(problem.lmi, problem.x0, problem.V, deadline=deadline)
+    out_of_time = deadline is not None and deadline.passed()
+    if not out_of_time and singular_direction(problem.lmi, problem.V) is None:
+        ph = htl_phase1(problem.lmi, problem.x0, problem.V, deadline=deadline, record=False)
         if ph.status == Status.INFEASIBLE:
             status, msg = Status.INFEASIBLE, f"{msg}; certified by phase I: {ph.message}"
     return InitialPoint(status, None, gr.y, "gradient", gr.iterations, msg, gr.lam)
@@ -123,7 +125,7 @@ def initial_point(
                             "rank [vec G~1 ... vec G~m vec I] < m + 1: phase I is singular")
     y0 = None
     if gradient_start == "identity":
-        lam0 = problem.min_eig(problem.x0)
+        lam0 = min_eig(problem.lmi, problem.x0)
         y0 = (-lam0 + 0.1 * abs(lam0)) * y_I  # Q~(y0) = G~0 + (0.1|lam0| - lam0) I > 0
     ip = gradient_point(problem, y0, h=h, max_iter=max_iter, deadline=deadline,
                         label=gradient_start)

@@ -1,8 +1,13 @@
 """Damped Newton on the self-concordant max-det objective (eq. (15)) and the HTL phase I
-(eqs. (18)-(20)), both on the null-space form x = x0 + V y.
+(eqs. (18)-(20)), both on the null-space form x = x0 + V y, in compiled kernels
+(``gfobench.kernels.nullspace``).
 
-The Hessian of -log det Q(x) is block diagonal in x (one n_i x n_i block per contact), so
-the y-space Hessian is V^T H_x V: exact Newton steps at the cost of a few tiny batched ops.
+The Hessian of -log det Q(x) is block diagonal in x (one n_i x n_i block per contact, in
+closed form), so the y-space Hessian V^T H V is formed from the blocks and factored by a
+plain Cholesky; the line search is the self-concordant damped step with backtracking
+(Boyd & Vandenberghe 9.6.3).  Deadlines: the kernels read the perf_counter clock and poll
+``Deadline.t_end`` each iteration, so a solve overshoots its limit by at most one
+iteration.  ``record=False`` skips the per-iterate history (a timed solve).
 """
 
 from __future__ import annotations
@@ -13,29 +18,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from gfobench.algorithms.barrier import logdet, logdet_derivs
 from gfobench.algorithms.base import Deadline
+from gfobench.kernels import nullspace
+from gfobench.kernels.blocks import contact_arrays, f64
 from gfobench.problems.grasp import BlockLMI
 
-ALPHA, BETA = 0.01, 0.5  # backtracking (Boyd & Vandenberghe, Alg. 9.2)
-
-
-def newton_step(value, f: float, lam2: float) -> tuple[float | None, float]:
-    """Step length along a Newton direction with decrement^2 ``lam2``: the full step if it
-    decreases enough, else the damped step 1 / (1 + lambda) that self-concordance
-    guarantees (Boyd & Vandenberghe 9.6.3), then backtracking if round-off defeats it.
-    ``value(s)`` is the objective at step s (inf outside the domain).  (None, f) if no
-    step decreases the objective."""
-    fn = value(1.0)
-    if fn <= f - ALPHA * lam2:
-        return 1.0, fn
-    s = 1.0 / (1.0 + math.sqrt(lam2))
-    while s >= 1e-14:
-        fn = value(s)
-        if fn <= f - ALPHA * s * lam2:
-            return s, fn
-        s *= BETA
-    return None, f
+STATUS = ("optimal", "max_iter", "time_limit", "failed", "infeasible")
 
 
 @dataclass
@@ -49,65 +37,6 @@ class NewtonOutput:
     iterates: list[tuple[float, np.ndarray]] = field(default_factory=list)
 
 
-def maxdet_newton(
-    lmi: BlockLMI,
-    x0: np.ndarray,
-    V: np.ndarray,
-    w: np.ndarray,
-    y0: np.ndarray,
-    *,
-    tol: float,
-    max_iter: int,
-    deadline: Deadline,
-    t_start: float | None = None,
-    record: bool = True,
-) -> NewtonOutput:
-    """min_y phi = w^T x - log det Q(x), x = x0 + V y, from a strictly feasible y0.
-
-    Stops when the Newton decrement satisfies lambda^2 / 2 <= tol: for a self-concordant
-    objective that bounds phi(y) - phi* (to first order), so ``tol`` is the phi accuracy.
-    """
-    t_start = time.perf_counter() if t_start is None else t_start
-    y = np.array(y0, dtype=float)
-    x = x0 + V @ y
-    f = float(w @ x) - logdet(lmi, x)
-    iterates = [(time.perf_counter() - t_start, x.copy())] if record else []
-    if not math.isfinite(f):
-        return NewtonOutput("failed", y, x, 0, f, "start is not strictly feasible", iterates)
-    for k in range(max_iter + 1):
-        g, H, _ = logdet_derivs(lmi, x)
-        gy = V.T @ (w + g)
-        Hy = V.T @ H @ V
-        try:
-            dy = -np.linalg.solve(Hy, gy)
-        except np.linalg.LinAlgError:
-            return NewtonOutput("failed", y, x, k, f, "singular Newton system", iterates)
-        lam2 = float(-gy @ dy)
-        if not lam2 >= 0:  # also catches NaN
-            return NewtonOutput("failed", y, x, k, f, "Hessian not positive definite", iterates)
-        if lam2 / 2 <= tol:
-            return NewtonOutput("optimal", y, x, k, f, f"Newton decrement^2/2 = {lam2/2:.2e}",
-                                iterates)
-        if k == max_iter:
-            break
-        if deadline.passed():
-            return NewtonOutput("time_limit", y, x, k, f, "time limit reached", iterates)
-        dx = V @ dy
-        s, fn = newton_step(lambda a, x=x, dx=dx: float(w @ (x + a * dx)) - logdet(lmi, x + a * dx),
-                            f, lam2)
-        if s is None:
-            # at the limit of float precision the decrement is ~0: accept the point
-            status = "optimal" if lam2 < 1e-10 * max(1.0, abs(f)) else "failed"
-            return NewtonOutput(status, y, x, k, f, "line search stalled", iterates)
-        xn = x + s * dx
-        y = y + s * dy
-        x, f = xn, fn
-        if record:
-            iterates.append((time.perf_counter() - t_start, x.copy()))
-    return NewtonOutput("max_iter", y, x, max_iter, f, f"no convergence in {max_iter} steps",
-                        iterates)
-
-
 @dataclass
 class Phase1Output:
     status: str  # optimal (t < 0 reached) | infeasible | max_iter | time_limit | failed
@@ -118,81 +47,79 @@ class Phase1Output:
     path: list[tuple[np.ndarray, float]] = field(default_factory=list)  # (y_k, t_k)
 
 
-def htl_phase1(
-    lmi: BlockLMI,
-    x0: np.ndarray,
-    V: np.ndarray,
-    *,
-    max_iter: int = 200,
-    deadline: Deadline | None = None,
-    mu: float = 10.0,
-) -> Phase1Output:
-    """min t s.t. Q(x0 + V y) + t I >= 0 (eqs. (18)-(20)) by a barrier method, from
-    z = (0, ..., 0, t0) with t0 > -lambda_min(G~0); stops as soon as t < 0.
+_NO_ROWS, _NO_TIMES = np.empty((0, 0)), np.empty(0)  # record=False: nothing is written
 
-    Infeasible (optimal t >= 0) when a centred point certifies t* >= t - l0 / tau >= 0.
-    The caller must rule out the singular configuration first (the rank test): there the
-    Newton system of this problem is singular.
-    """
-    deadline = deadline or Deadline(None)
-    m, l0 = V.shape[1], lmi.n
-    lam0 = lmi.min_eig(x0)
-    scale = max(abs(lam0), float(np.linalg.norm(x0)) / math.sqrt(max(l0, 1)), 1e-9)
-    y = np.zeros(m)
-    if lam0 > 0:  # any t0 in (-lam0, 0) is already negative
-        return Phase1Output("optimal", y, -lam0, 0, "G~0 > 0", [(y.copy(), -lam0)])
-    t = -lam0 + 0.1 * scale
-    x = x0.copy()
-    g, H, ex = logdet_derivs(lmi, x, shift=t)
-    assert ex is not None
-    tau = -ex[l0]  # tr(F^-1): the start is then on the central path's t-gradient condition
-    path = [(y.copy(), t)]
 
-    def neg_logdet(a: float, dx: np.ndarray, dt: float) -> float:
-        return -logdet(lmi, x + a * dx, shift=t + a * dt)  # noqa: B023 (x, t: the current point)
+def record_arrays(record: bool, rows: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """The per-iterate output arrays, allocated once before the kernel's loop."""
+    if not record:
+        return _NO_ROWS, _NO_TIMES
+    return np.empty((rows, width)), np.empty(rows)
 
-    ld = logdet(lmi, x, shift=t)
-    it = 0
-    while it < max_iter:
-        if deadline.passed():
-            return Phase1Output("time_limit", y, t, it, "time limit reached", path)
-        g, H, ex = logdet_derivs(lmi, x, shift=t)
-        assert ex is not None
-        Hz = np.empty((m + 1, m + 1))
-        Hz[:m, :m] = V.T @ H @ V
-        Hz[:m, m] = Hz[m, :m] = V.T @ ex[:l0]
-        Hz[m, m] = ex[l0 + 1]
-        gy = V.T @ g
-        while True:  # the derivatives do not depend on tau: raise it without new ones
-            gz = np.append(gy, tau + ex[l0])
-            try:
-                dz = -np.linalg.solve(Hz, gz)
-            except np.linalg.LinAlgError:
-                return Phase1Output("failed", y, t, it, "singular phase-I Newton system", path)
-            lam2 = float(-gz @ dz)
-            if not lam2 >= 0:
-                return Phase1Output("failed", y, t, it, "phase-I Hessian not positive definite",
-                                    path)
-            if lam2 / 2 > 0.05:  # far from the central path: a Newton step first
-                break
-            gap = l0 / tau  # t* >= t - gap on the central path
-            if t - gap >= 0 or (gap < 1e-10 * scale and t > -1e-10 * scale):
-                if lam2 / 2 <= 1e-9:  # centred accurately enough to certify
-                    return Phase1Output("infeasible", y, t, it,
-                                        f"phase I optimum t* >= {t - gap:.3e} >= 0", path)
-                break
-            tau *= mu
-        dx, dt = V @ dz[:m], float(dz[m])
-        s, fn = newton_step(
-            lambda a, dx=dx, dt=dt, tau=tau, t=t: tau * (t + a * dt) + neg_logdet(a, dx, dt),
-            tau * t - ld, lam2)
-        if s is None:
-            return Phase1Output("failed", y, t, it, "phase-I line search stalled", path)
-        y = y + s * dz[:m]
-        x, t = x + s * dx, t + s * dt
-        ld = tau * t - fn
-        it += 1
-        path.append((y.copy(), t))
-        if t < 0:
-            return Phase1Output("optimal", y, t, it, f"t = {t:.3e} < 0", path)
-    return Phase1Output("max_iter", y, t, it, f"t = {t:.3e} after {it} steps", path)
+
+def t_end_of(deadline: Deadline | None) -> float:
+    return math.inf if deadline is None else deadline.t_end
+
+
+def maxdet_newton(lmi: BlockLMI, x0: np.ndarray, V: np.ndarray, w: np.ndarray,
+                  y0: np.ndarray, *, tol: float, max_iter: int, deadline: Deadline,
+                  t_start: float | None = None, record: bool = True) -> NewtonOutput:
+    """min_y phi = w^T x - log det Q(x), x = x0 + V y, from a strictly feasible y0: damped
+    Newton, stopping when lambda^2 / 2 <= tol (newton.maxdet_newton)."""
+    t_start = time.perf_counter() if t_start is None else t_start
+    blk, par = contact_arrays(lmi)
+    x0, V = f64(x0), f64(V)
+    n, m = V.shape
+    X, TX = record_arrays(record, max_iter + 1, n)
+    y, x = np.empty(m), np.empty(n)
+    st, why, k, f, lam2, nrec = nullspace.maxdet_newton(
+        blk, par, x0, V, f64(w), f64(y0), float(tol), int(max_iter), t_end_of(deadline),
+        float(t_start), record, X, TX, y, x)
+    status = STATUS[st]
+    if why == 1:
+        msg = "start is not strictly feasible"
+    elif why == 2:
+        msg = "Hessian not positive definite"
+    elif why == 3:
+        msg = "line search stalled"
+    elif status == "optimal":
+        msg = f"Newton decrement^2/2 = {lam2 / 2:.2e}"
+    elif status == "time_limit":
+        msg = "time limit reached"
+    else:
+        msg = f"no convergence in {max_iter} steps"
+    iterates = list(zip(TX[:nrec].tolist(), X[:nrec], strict=True)) if nrec else []
+    return NewtonOutput(status, y, x, k, f, msg, iterates)
+
+
+def htl_phase1(lmi: BlockLMI, x0: np.ndarray, V: np.ndarray, *, max_iter: int = 200,
+               deadline: Deadline | None = None, mu: float = 10.0,
+               record: bool = True) -> Phase1Output:
+    """min t s.t. Q(x0 + V y) + t I >= 0 by a barrier method, stopping once t < 0; infeasible
+    when a centred point certifies t* >= 0 (newton.htl_phase1)."""
+    blk, par = contact_arrays(lmi)
+    x0, V = f64(x0), f64(V)
+    m = V.shape[1]
+    Y, TY = record_arrays(record, max_iter + 1, m)
+    y = np.empty(m)
+    st, why, it, t, bound, npath = nullspace.htl_phase1(
+        blk, par, x0, V, int(max_iter), t_end_of(deadline), float(mu), record, Y, TY, y)
+    status = STATUS[st]
+    if why == 4:
+        msg = "G~0 > 0"
+    elif why == 2:
+        msg = "phase-I Hessian not positive definite"
+    elif why == 3:
+        msg = "phase-I line search stalled"
+    elif status == "time_limit":
+        msg = "time limit reached"
+    elif status == "infeasible":
+        msg = f"phase I optimum t* >= {bound:.3e} >= 0"
+    elif status == "optimal":
+        msg = f"t = {t:.3e} < 0"
+    else:
+        msg = f"t = {t:.3e} after {it} steps"
+    path = list(zip(Y[:npath], TY[:npath].tolist(), strict=True)) if record else []
+    return Phase1Output(status, y, t, it, msg, path)
+
+

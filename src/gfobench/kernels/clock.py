@@ -47,7 +47,8 @@ def _clock_gettime(typingctx):
 @njit(cache=True)
 def monotonic() -> float:
     """time.perf_counter() (Linux), callable from nopython code."""
-    return _clock_gettime()
+    # numba supplies the typing context of an intrinsic
+    return _clock_gettime()  # type: ignore[call-arg]
 
 
 def check() -> float:

@@ -109,7 +109,7 @@ class GraspController:
         contacts = tuple(Contact.create(P[i], N[i], c.model, c.mu, c.mu_torsion,
                                         None if np.isnan(T[i, 0]) else T[i], index=i)
                          for i, c in enumerate(self._template))
-        return GraspProblem(contacts, wrench, self.e0, "control-step")
+        return GraspProblem(contacts, wrench, self.e0, "control-step")  # type: ignore[arg-type]
 
     def step(self, positions: object, normals: object, wrench: object,
              tangents: object = None) -> ControlStep:

@@ -1,19 +1,22 @@
-"""The compiled null-space kernels (gfobench.kernels) against the numpy algorithms they
-replace (gfobench.algorithms.newton) and against the reference optimum."""
+"""The compiled null-space algorithms (gfobench.algorithms.newton / algorithm1 on
+gfobench.kernels) against the numpy implementations they replaced (tests/oracles) and
+against the reference optimum."""
 
 import time
 
 import numpy as np
 import pytest
 
-from gfobench.algorithms import newton as numpy_impl
+from gfobench.algorithms import algorithm1, newton
 from gfobench.algorithms.base import Deadline
-from gfobench.kernels import clock, drivers
+from gfobench.kernels import blocks, clock
 from gfobench.kernels.cache import ensure_fresh
 from gfobench.problems.generators import generate
 from gfobench.problems.grasp import singular_direction
 from gfobench.problems.paper import example1, example1_paper_V, experiment
-from gfobench.verify import gap_tolerance, reference_optimum
+from gfobench.reference import reference_optimum
+from gfobench.verify import gap_tolerance
+from oracles import numpy_nullspace as numpy_impl
 
 NEWTON = dict(tol=1e-12, max_iter=100)
 # Algorithm 1 from y(0) = 0 is chaotic on hard grasps: round-off (closed forms against
@@ -57,7 +60,7 @@ def _same_path(a, b):
 def test_phase1_and_newton_kernels_match_numpy(p):
     if singular_direction(p.lmi, p.V) is not None:
         pytest.skip("phase I is singular here")
-    a, b = numpy_impl.htl_phase1(p.lmi, p.x0, p.V), drivers.htl_phase1(p.lmi, p.x0, p.V)
+    a, b = numpy_impl.htl_phase1(p.lmi, p.x0, p.V), newton.htl_phase1(p.lmi, p.x0, p.V)
     assert b.status == a.status, (a.message, b.message)
     assert abs(b.iterations - a.iterations) <= 1
     assert _rel(b.y, a.y) < 1e-8 and b.t == pytest.approx(a.t, rel=1e-8, abs=1e-12)
@@ -66,7 +69,7 @@ def test_phase1_and_newton_kernels_match_numpy(p):
         return
     na = numpy_impl.maxdet_newton(p.lmi, p.x0, p.V, p.weights, a.y, deadline=Deadline(None),
                                   **NEWTON)
-    nb = drivers.maxdet_newton(p.lmi, p.x0, p.V, p.weights, a.y, deadline=Deadline(None),
+    nb = newton.maxdet_newton(p.lmi, p.x0, p.V, p.weights, a.y, deadline=Deadline(None),
                                **NEWTON)
     _same_newton(na, nb)
     assert len(nb.iterates) == len(na.iterates)
@@ -85,7 +88,7 @@ def test_ascent_kernel_matches_numpy(p, h):
         starts.append((-lam0 + 0.1 * abs(lam0)) * y_I)
     for y0 in starts:
         a = numpy_impl.min_eig_ascent(p.lmi, p.x0, p.V, y0, h=h, N=ASCENT_STEPS)
-        b = drivers.min_eig_ascent(p.lmi, p.x0, p.V, y0, h=h, N=ASCENT_STEPS)
+        b = algorithm1.min_eig_ascent(p.lmi, p.x0, p.V, y0, h=h, N=ASCENT_STEPS)
         _same_path(a, b)
 
 
@@ -95,7 +98,7 @@ def test_example2_gradient_method_with_paper_V():
     for numpy, the closed forms the first), lambda_min = 0.0357."""
     p, V = example1(), example1_paper_V()
     a = numpy_impl.min_eig_ascent(p.lmi, p.x0, V, h=5.0)
-    b = drivers.min_eig_ascent(p.lmi, p.x0, V, h=5.0)
+    b = algorithm1.min_eig_ascent(p.lmi, p.x0, V, h=5.0)
     assert b.status == "optimal" and b.iterations == a.iterations == 90
     assert b.lam == pytest.approx(0.0357, abs=5e-5)
     assert b.lam == pytest.approx(a.lam, rel=1e-10)
@@ -110,9 +113,9 @@ def test_example1_liu_li_chain_reaches_the_closed_form_optimum():
     p = example1()
     lam0 = p.min_eig(p.x0)
     y0 = (-lam0 + 0.1 * abs(lam0)) * singular_direction(p.lmi, p.V)
-    gr = drivers.min_eig_ascent(p.lmi, p.x0, p.V, y0)
+    gr = algorithm1.min_eig_ascent(p.lmi, p.x0, p.V, y0)
     assert gr.status == "optimal"
-    out = drivers.maxdet_newton(p.lmi, p.x0, p.V, p.weights, gr.y, deadline=Deadline(None),
+    out = newton.maxdet_newton(p.lmi, p.x0, p.V, p.weights, gr.y, deadline=Deadline(None),
                                 **NEWTON)
     assert out.status == "optimal"
     np.testing.assert_allclose(out.x.reshape(3, 3)[:, 2], 7.909, atol=5e-4)
@@ -122,9 +125,9 @@ def test_example1_liu_li_chain_reaches_the_closed_form_optimum():
 @pytest.mark.parametrize("p", [experiment(), *generate("random", count=6, seed=5)],
                          ids=lambda p: p.name)
 def test_kernel_optimum_matches_reference(p):
-    ph = drivers.htl_phase1(p.lmi, p.x0, p.V, record=False)
+    ph = newton.htl_phase1(p.lmi, p.x0, p.V, record=False)
     assert ph.status == "optimal" and ph.path == []
-    out = drivers.maxdet_newton(p.lmi, p.x0, p.V, p.weights, ph.y, deadline=Deadline(None),
+    out = newton.maxdet_newton(p.lmi, p.x0, p.V, p.weights, ph.y, deadline=Deadline(None),
                                 record=False, **NEWTON)
     assert out.status == "optimal" and out.iterates == []
     ref = reference_optimum(p)
@@ -137,7 +140,7 @@ def test_phase1_certifies_infeasible_grasps_like_numpy():
     for p in generate("infeasible", count=8, seed=3):
         if not p.balance_feasible or singular_direction(p.lmi, p.V) is not None:
             continue
-        b = drivers.htl_phase1(p.lmi, p.x0, p.V)
+        b = newton.htl_phase1(p.lmi, p.x0, p.V)
         assert b.status == numpy_impl.htl_phase1(p.lmi, p.x0, p.V).status
         seen += b.status == "infeasible"
         if b.status == "infeasible":
@@ -153,16 +156,16 @@ def test_kernels_stop_at_a_passed_deadline():
     p = generate("random", count=2, seed=1)[1]
     past = Deadline(0.0)
     time.sleep(1e-4)
-    assert drivers.htl_phase1(p.lmi, p.x0, p.V, deadline=past).status == "time_limit"
+    assert newton.htl_phase1(p.lmi, p.x0, p.V, deadline=past).status == "time_limit"
     q = generate("singular", count=1, seed=1)[0]
-    gr = drivers.min_eig_ascent(q.lmi, q.x0, q.V, deadline=past)
+    gr = algorithm1.min_eig_ascent(q.lmi, q.x0, q.V, deadline=past)
     assert gr.status == "time_limit" and gr.iterations == 0
 
 
 def test_newton_deadline_mid_solve():
     p = experiment()
-    ph = drivers.htl_phase1(p.lmi, p.x0, p.V)
-    out = drivers.maxdet_newton(p.lmi, p.x0, p.V, p.weights, ph.y, tol=1e-12, max_iter=100,
+    ph = newton.htl_phase1(p.lmi, p.x0, p.V)
+    out = newton.maxdet_newton(p.lmi, p.x0, p.V, p.weights, ph.y, tol=1e-12, max_iter=100,
                                 deadline=Deadline(0.0))
     assert out.status == "time_limit" and out.iterations == 0
     np.testing.assert_allclose(out.y, ph.y)
@@ -170,8 +173,8 @@ def test_newton_deadline_mid_solve():
 
 def test_max_iter_and_record_flag():
     p = experiment()
-    ph = drivers.htl_phase1(p.lmi, p.x0, p.V)
-    a = drivers.maxdet_newton(p.lmi, p.x0, p.V, p.weights, ph.y, tol=1e-12, max_iter=2,
+    ph = newton.htl_phase1(p.lmi, p.x0, p.V)
+    a = newton.maxdet_newton(p.lmi, p.x0, p.V, p.weights, ph.y, tol=1e-12, max_iter=2,
                               deadline=Deadline(None))
     b = numpy_impl.maxdet_newton(p.lmi, p.x0, p.V, p.weights, ph.y, tol=1e-12, max_iter=2,
                                  deadline=Deadline(None))
@@ -179,7 +182,7 @@ def test_max_iter_and_record_flag():
     assert len(a.iterates) == len(b.iterates) == 3
     elapsed = [e for e, _ in a.iterates]
     assert elapsed == sorted(elapsed) and elapsed[0] >= 0
-    c = drivers.maxdet_newton(p.lmi, p.x0, p.V, p.weights, ph.y, tol=1e-12, max_iter=2,
+    c = newton.maxdet_newton(p.lmi, p.x0, p.V, p.weights, ph.y, tol=1e-12, max_iter=2,
                               deadline=Deadline(None), record=False)
     assert c.iterates == [] and np.array_equal(c.x, a.x)
 
@@ -188,7 +191,7 @@ def test_infeasible_start_fails_like_numpy():
     p = experiment()
     y = np.zeros(p.V.shape[1])  # x0 is outside the cones here
     args = (p.lmi, p.x0, p.V, p.weights, y)
-    a = drivers.maxdet_newton(*args, deadline=Deadline(None), **NEWTON)
+    a = newton.maxdet_newton(*args, deadline=Deadline(None), **NEWTON)
     b = numpy_impl.maxdet_newton(*args, deadline=Deadline(None), **NEWTON)
     assert a.status == b.status == "failed" and a.message == b.message
 
@@ -208,13 +211,13 @@ def test_rank_test_kernel_matches_numpy():
     problems = [*PROBLEMS, *generate("trajectory", count=40), *generate("singular", count=6)]
     singular = 0
     for p in problems:
-        a, b = singular_direction(p.lmi, p.V), drivers.singular_direction(p.lmi, p.V)
+        a, b = singular_direction(p.lmi, p.V), blocks.singular_direction(p.lmi, p.V)
         assert (a is None) == (b is None), p.name
         if a is not None:
             singular += 1
             np.testing.assert_allclose(b, a, rtol=1e-8, atol=1e-10)
             np.testing.assert_allclose(p.Q(p.V @ b), np.eye(p.n), atol=1e-9)
-        assert drivers.min_eig(p.lmi, p.x0) == pytest.approx(p.min_eig(p.x0), rel=1e-12,
+        assert blocks.min_eig(p.lmi, p.x0) == pytest.approx(p.min_eig(p.x0), rel=1e-12,
                                                              abs=1e-12)
     assert singular >= 6
 
@@ -224,12 +227,12 @@ def test_no_internal_forces():
     least-norm point fails on an empty gradient; the kernel reports failed)."""
     p = experiment()
     V0 = np.zeros((p.n, 0))
-    x = p.x0 + p.V @ drivers.htl_phase1(p.lmi, p.x0, p.V).y
-    for impl in (numpy_impl, drivers):
-        a = impl.maxdet_newton(p.lmi, x, V0, p.weights, np.zeros(0), deadline=Deadline(None),
-                               **NEWTON)
+    x = p.x0 + p.V @ newton.htl_phase1(p.lmi, p.x0, p.V).y
+    for nt, a1 in ((numpy_impl, numpy_impl), (newton, algorithm1)):
+        a = nt.maxdet_newton(p.lmi, x, V0, p.weights, np.zeros(0), deadline=Deadline(None),
+                             **NEWTON)
         assert a.status == "optimal" and a.iterations == 0
-        assert impl.htl_phase1(p.lmi, p.x0, V0).status == "infeasible"
-        assert impl.min_eig_ascent(p.lmi, p.x0, V0, h=5.0).status == "failed"
-    assert drivers.min_eig_ascent(p.lmi, p.x0, V0).status == "failed"
-    assert drivers.singular_direction(p.lmi, V0) is None
+        assert nt.htl_phase1(p.lmi, p.x0, V0).status == "infeasible"
+        assert a1.min_eig_ascent(p.lmi, p.x0, V0, h=5.0).status == "failed"
+    assert algorithm1.min_eig_ascent(p.lmi, p.x0, V0).status == "failed"
+    assert blocks.singular_direction(p.lmi, V0) is None
