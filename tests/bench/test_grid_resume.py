@@ -141,9 +141,9 @@ def test_an_interrupted_run_keeps_every_measured_row(tmp_path, monkeypatch):
 
 def test_an_interrupted_trajectory_pass_resumes_where_it_stopped(tmp_path, monkeypatch):
     cfg = RunConfig(out=str(tmp_path), sets=("trajectory",), algorithms=("htl",),
-                           settings=("mid",), trajectory_budget_s=0.3, quick=True)
+                    settings=("mid",), trajectory_cap_s=60.0, quick=True)
     calls: list = []
-    real = trajectory.measure
+    real = trajectory.check
 
     def flaky(*a, **k):
         calls.append(1)
@@ -151,20 +151,23 @@ def test_an_interrupted_trajectory_pass_resumes_where_it_stopped(tmp_path, monke
             raise KeyboardInterrupt
         return real(*a, **k)
 
-    monkeypatch.setattr(trajectory, "measure", flaky)
+    monkeypatch.setattr(trajectory, "check", flaky)
     with pytest.raises(KeyboardInterrupt):
         run(cfg)
     kept = storage.read_table(tmp_path, TRAJECTORY)
-    assert len(kept) > 50
+    assert 100 < len(kept) < 150
     monkeypatch.undo()
     run(cfg)
-    df = storage.read_table(tmp_path, TRAJECTORY).sort_values("step")
-    stride = round(1000 / df["rate_hz"].iloc[0])
-    assert df["step"].tolist() == list(range(0, 8001, stride))
+    df = storage.read_table(tmp_path, TRAJECTORY)
+    for (rate, mode), d in df.groupby(["rate_hz", "mode"]):
+        d = d.sort_values("step")
+        assert d["step"].tolist() == list(range(round(8 * rate) + 1))
+        warm = d["warm"].sum()
+        assert warm == (len(d) - 1 if mode == "warm" else 0)  # resume included
+    assert set(df["mode"]) == {"warm", "cold"} and set(df["rate_hz"].round(6)) == {
+        round(1 / 0.07, 6), 1000.0}
     merged = kept.merge(df, on=list(TRAJECTORY.key), suffixes=("", "_after"))
     assert len(merged) == len(kept) and (merged["latency_s"] == merged["latency_s_after"]).all()
-    assert df["warm"].sum() == len(df) - 1  # only the first step is cold, resume included
-
 
 
 _CHILD = """
@@ -213,5 +216,5 @@ def test_a_killed_run_loses_nothing_and_resumes_without_duplicates(tmp_path):
 # -- end to end: gfobench run, gfobench report ------------------------------------------
 E2E = ["--sets", "paper", "random", "singular", "infeasible", "trajectory", "--fingers", "3",
        "--count", "1", "--repeat", "2", "--settings", "mid", "--algorithms", "liu-li", "htl",
-       "gradient", "cvxpy-clarabel", "socp-clarabel", "--trajectory-budget", "0.2",
+       "gradient", "cvxpy-clarabel", "socp-clarabel", "--trajectory-cap", "0.2",
        "--no-progress"]

@@ -13,7 +13,7 @@ from gfobench.cli import main
 
 E2E = ["--sets", "paper", "random", "singular", "infeasible", "trajectory", "--fingers", "3",
        "--count", "1", "--repeat", "2", "--settings", "mid", "--algorithms", "liu-li", "htl",
-       "gradient", "cvxpy-clarabel", "socp-clarabel", "--trajectory-budget", "0.2",
+       "gradient", "cvxpy-clarabel", "socp-clarabel", "--trajectory-cap", "0.2",
        "--no-progress"]
 
 

@@ -31,8 +31,10 @@ class RunConfig:
     out: str = "results"
     rerun: bool = False
     warmup: int = 1
-    #: trajectory experiment: wall-clock budget per algorithm pass (sets its control rate)
-    trajectory_budget_s: float = 12.0
+    #: trajectory experiment: Table I's control period [s] (the paper's 70 ms loop; the
+    #: 1 kHz loop is always run beside it) and the wall-time cap of one pass [s]
+    control_period_s: float = 0.070
+    trajectory_cap_s: float = 20.0
     time_limit_cap: float | None = None  # caps every setting's time limit (--quick)
     quick: bool = False
     #: the user's problem files or directories of them (``--problems``): the set "user"

@@ -31,7 +31,12 @@ from gfobench.bench.metadata import (
 )
 from gfobench.bench.rundir import RunLock, check_resumable, run_key
 from gfobench.bench.schema import RESULTS
-from gfobench.bench.trajectory import TrajectoryPlan, plan_trajectory, probe_all, run_trajectory
+from gfobench.bench.trajectory import (
+    TrajectoryPlan,
+    plan_trajectory,
+    prepare_references,
+    run_trajectory,
+)
 from gfobench.bench.trajectory import info as trajectory_info
 from gfobench.errors import GfobenchError, UnknownAlgorithm
 from gfobench.threads import limit_threads
@@ -121,9 +126,9 @@ def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
     finished = False
     try:
         if "trajectory" in config.sets:
-            progress.update("trajectory: probing control rates")
+            progress.update("trajectory: reference optima")
             plan = plan_trajectory(config, algs, out)
-            probe_all(plan, solvers, refs)
+            prepare_references(plan, refs)
         total = count_grid_solves(config, cases, algs, table) + (
             plan.pending_steps if plan else 0)
         progress.start(max(total, 1))

@@ -172,13 +172,15 @@ TRAJECTORY = Schema(
     (
         ("algorithm", "string"),
         ("settings", "string"),
-        ("rate_hz", "float64"),  # control rate this algorithm was run at
-        ("step", "int64"),  # step index at the trajectory's full rate
+        ("rate_hz", "float64"),  # control rate: 1 / period
+        ("mode", "string"),  # warm (from the previous step's forces) or cold (from scratch)
+        ("step", "int64"),  # step index at this rate (t = step / rate_hz)
         ("t", "float64"),  # time along the trajectory [s]
-        ("kinematics_s", "float64"),  # building the step's grasp data (traj.problem(step))
-        ("setup_s", "float64"),
-        ("solve_s", "float64"),
-        ("latency_s", "float64"),  # kinematics_s + setup_s + solve_s
+        ("kinematics_s", "float64"),  # the contact kinematics (positions, normals, frames)
+        ("setup_s", "float64"),  # the solver's off-line part (0 when cached)
+        ("solve_s", "float64"),  # grasp data and solve (GraspController.step)
+        ("latency_s", "float64"),  # kinematics_s + solve_s: the control step
+        ("deadline_miss", "bool"),  # latency_s > 1 / rate_hz
         ("status", "string"),
         ("verified", "bool"),
         ("iterations", "int64"),
@@ -189,8 +191,8 @@ TRAJECTORY = Schema(
         ("x", "list"),  # the forces x (empty without a result): the next step's warm start
         ("harness_error", "string"),  # a verifier/reference crash ("" if none)
     ),
-    key=("algorithm", "settings", "step"),
-    defaults={"harness_error": ""},
+    key=("algorithm", "settings", "rate_hz", "mode", "step"),
+    defaults={"harness_error": "", "mode": "warm", "deadline_miss": False},
 )
 
 CONVERGENCE = Schema(

@@ -1,19 +1,18 @@
 """The trajectory experiment (the paper's real-time claim, Section V and Table I).
 
-Along the ``trajectory`` set (the rolling experiment: 8 s at 1 kHz), each algorithm rebuilds
-the grasp data of every control step (``traj.problem(step)``: the kinematics, timed, part of
-the per-step latency) and solves it warm-started from the previous step's forces, so the
-initial-point method runs only at the first step.  Latency = kinematics + setup + solve.
+The rolling run (8 s, three fingers) is sampled at fixed control periods: the paper's
+(``PAPER_PERIOD_S`` = 70 ms, one step per control cycle of its Motorola 68040 loop; Table I)
+and gfobench's 1 kHz real-time loop.  Every algorithm runs at the same period, in two
+modes: *warm* (each step from the previous step's forces) and *cold* (every step from
+scratch: the algorithm's own initial-point method at every step, as a controller that lost
+its state).  A step is one ``GraspController.step``: the contact kinematics (positions,
+normals and frames from the trajectory, timed), the grasp data and the solve.  A step whose
+latency exceeds the period is a deadline miss: counted, never hidden by a lower rate.
 
-Control rate: every algorithm gets the same wall-clock budget per pass
-(``RunConfig.trajectory_budget_s``).  A probe of a few warm-started steps estimates the
-cost of one step; the pass then runs at the highest rate 1000 / s Hz, s in ``STRIDES``,
-whose steps fit the budget (fast algorithms: the full 8000 steps at 1 kHz; slow ones: a
-lower rate, i.e. every s-th step, each warm-started from the previous *computed* step).
-The rate is stored per row (``rate_hz``).  Every ``REFERENCE_STRIDE``-th step (100 steps at
-1 kHz) is on every rate's grid; only there is a reference optimum computed (once, shared by
-all algorithms) and a gap measured.  One tolerance setting is used: ``mid`` if the run has
-it, else its first.
+A pass that runs longer than ``config.trajectory_cap_s`` of wall time stops there (its rows
+are kept and the report marks it cut); a later run of the same directory resumes it.
+Reference optima (shared by every algorithm) are computed every ``REFERENCE_EVERY_S`` of
+trajectory time; only there is a gap measured.
 """
 
 from __future__ import annotations
@@ -21,64 +20,56 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from gfobench.algorithms.base import Solver
 from gfobench.bench import storage
-from gfobench.bench.measure import Check, ReferenceCache, check, gc_paused, measure
+from gfobench.bench.measure import Check, ReferenceCache, check, gc_paused
 from gfobench.bench.schema import TRAJECTORY
 from gfobench.bench.settings import Setting
-from gfobench.problems.trajectory import Trajectory, trajectory
+from gfobench.problems.paper import MU
+from gfobench.problems.trajectory import Trajectory
+from gfobench.realtime.controller import GraspController
 
-STRIDES: tuple[int, ...] = (1, 2, 4, 5, 8, 10, 16, 20, 40, 80, 160, 400, 800)
-REFERENCE_STRIDE = 80  # every stride divides it or is a multiple of it
-QUICK_REFERENCE_STRIDE = 400
-DEADLINE_S = 1e-3  # the 1 kHz control loop's deadline
-PROBE_STEPS = 3
-PROBE_AT = (0.1, 0.3, 0.5, 0.7, 0.9)  # where along the trajectory the probe samples
-PROBE_TRIM = 2  # largest probe samples left out of the mean
-SAFETY = 1.3  # margin on the probe's estimate
-PASS_CAP = 2.0  # a pass that runs past PASS_CAP budgets stops (a later run resumes it)
-PROGRESS_EVERY = 50  # steps per progress-bar update
+PAPER_PERIOD_S = 0.070  # the paper's control loop (Table I: <= 70 ms per step for HTL)
+REALTIME_PERIOD_S = 0.001  # gfobench's choice: a 1 kHz loop
+MODES = ("warm", "cold")
+REFERENCE_EVERY_S = 0.07  # at 1 kHz every 70th step, at the paper's period every step
+PROGRESS_EVERY = 50  # steps per progress update
 
 
 @dataclass
 class Pass:
-    """One algorithm along the trajectory at one control rate."""
+    """One algorithm along the trajectory at one period, in one mode."""
 
     algorithm: str
-    stride: int = 1
+    period_s: float
+    mode: str
     done: bool = False
-    step_cost_s: float = math.nan  # probe estimate of one step's wall time
-    probed: bool = False  # the stride is decided (probed, or kept from a partial pass)
-    resume_at: int = 0  # index into the pass's steps where measuring (re)starts
+    resume_at: int = 0  # index of the first step still to measure
     x_prev: np.ndarray | None = None  # warm start of the step at resume_at
 
 
 @dataclass
 class TrajectoryPlan:
-    traj: Trajectory
     setting: Setting
     table: storage.Table
     passes: list[Pass]
-    full_rate_hz: float
-    budget_s: float
-    rerun: bool
-    reference_stride: int = REFERENCE_STRIDE
+    cap_s: float
+    trajectories: dict[float, Trajectory] = field(default_factory=dict)
+
+    def trajectory(self, period_s: float) -> Trajectory:
+        if period_s not in self.trajectories:
+            self.trajectories[period_s] = Trajectory(rate=1.0 / period_s)
+        return self.trajectories[period_s]
 
     @property
     def pending_steps(self) -> int:
-        return sum(len(self.steps(p)) - p.resume_at for p in self.passes if not p.done)
-
-    def steps(self, p: Pass) -> range:
-        return range(0, len(self.traj), p.stride)
-
-
-def reference_stride(config) -> int:
-    return QUICK_REFERENCE_STRIDE if config.quick else REFERENCE_STRIDE
+        return sum(len(self.trajectory(p.period_s)) - p.resume_at for p in self.passes
+                   if not p.done)
 
 
 def trajectory_setting(config) -> Setting:
@@ -86,150 +77,112 @@ def trajectory_setting(config) -> Setting:
     return config.setting("mid" if "mid" in config.settings else config.settings[0])
 
 
-def load_trajectory(rate_hz: float = 1000.0) -> Trajectory:
-    """The rolling experiment of the ``trajectory`` set (three fingers, 8 s)."""
-    return trajectory(rate=rate_hz)
+def periods(config) -> tuple[float, ...]:
+    """Table I's period first (``config.control_period_s``), then the 1 kHz loop."""
+    return tuple(dict.fromkeys((config.control_period_s, REALTIME_PERIOD_S)))
 
 
 def info(config) -> dict:
     """What the report needs to know about the trajectory experiment (stored metadata)."""
-    traj = load_trajectory()
-    return {"budget_s": config.trajectory_budget_s, "strides": list(STRIDES),
-            "steps": len(traj), "rate_hz": rate_of(traj), "pass_cap": PASS_CAP,
-            "reference_stride": reference_stride(config), "deadline_s": DEADLINE_S,
+    return {"periods_s": list(periods(config)), "table_i_period_s": config.control_period_s,
+            "modes": list(MODES), "cap_s": config.trajectory_cap_s,
+            "steps": {str(p): len(Trajectory(rate=1.0 / p)) for p in periods(config)},
+            "reference_every_s": REFERENCE_EVERY_S, "deadline_s": REALTIME_PERIOD_S,
             "setting": trajectory_setting(config).name}
-
-
-def rate_of(traj) -> float:
-    t = np.asarray(traj.times, float)
-    return float(1.0 / np.median(np.diff(t))) if t.size > 1 else 1.0
 
 
 def plan_trajectory(config, algs: Sequence[str], out: Path) -> TrajectoryPlan:
     """Which passes are still to run.  A complete stored pass is kept; a partial one (a run
-    killed mid-pass) resumes after its last stored step, warm-started from its stored x."""
-    traj = load_trajectory()
+    killed or cut mid-pass) resumes after its last stored step, from its stored x."""
     setting = trajectory_setting(config)
-    table = storage.Table(out, TRAJECTORY)
-    plan = TrajectoryPlan(traj, setting, table, [], rate_of(traj), config.trajectory_budget_s,
-                          config.rerun, reference_stride(config))
-    stored: dict[str, dict[int, dict]] = {}
-    for row in table.rows():
+    plan = TrajectoryPlan(setting, storage.Table(out, TRAJECTORY), [], config.trajectory_cap_s)
+    stored: dict[tuple, dict[int, dict]] = {}
+    for row in plan.table.rows():
         if row["settings"] == setting.name:
-            stored.setdefault(row["algorithm"], {})[row["step"]] = row
-    n = len(traj)
-    for a in algs:
-        p = Pass(a)
-        rows = stored.get(a, {})
-        if rows and not config.rerun:
-            stride = max(1, round(plan.full_rate_hz / next(iter(rows.values()))["rate_hz"]))
-            grid = list(range(0, n, stride))
-            if sorted(rows) == grid[: len(rows)]:  # a prefix of the pass: keep it
-                p.stride, p.done = stride, len(rows) == len(grid)
-                p.resume_at = len(rows)
-                p.probed = True
-                last = rows[grid[len(rows) - 1]]["x"]
-                p.x_prev = np.asarray(last, float) if last else None
-        if p.resume_at == 0:
-            table.discard([(a, setting.name, s) for s in rows])
-        plan.passes.append(p)
+            key = (row["algorithm"], round(1.0 / row["rate_hz"], 9), row["mode"])
+            stored.setdefault(key, {})[row["step"]] = row
+    for period in periods(config):
+        n = len(plan.trajectory(period))
+        for mode in MODES:
+            for a in algs:
+                p = Pass(a, period, mode)
+                rows = stored.get((a, round(period, 9), mode), {})
+                if rows and not config.rerun and sorted(rows) == list(range(len(rows))):
+                    p.resume_at, p.done = len(rows), len(rows) == n
+                    last = rows[len(rows) - 1]["x"]
+                    p.x_prev = np.asarray(last, float) if last else None
+                elif rows:
+                    plan.table.discard([(a, setting.name, 1.0 / period, mode, s) for s in rows])
+                plan.passes.append(p)
     return plan
 
 
-def _probe_cost(plan: TrajectoryPlan, solver, stride: int) -> float:
-    """Mean wall time of a warm-started step ``stride`` after a solved one, sampled along
-    the trajectory (the contacts move fastest mid-way), verification included."""
-    n, costs = len(plan.traj), []
-    for where in PROBE_AT:
-        a = min(int(where * (n - 1)), n - 1 - PROBE_STEPS * stride)
-        x_prev = measure(solver, plan.traj.problem(max(a, 0)), plan.setting).x
-        for i in range(1, PROBE_STEPS + 1):
-            step = min(max(a, 0) + i * stride, n - 1)
-            t0 = time.perf_counter()
-            problem = plan.traj.problem(step)
-            res = measure(solver, problem, plan.setting, start=x_prev)
-            check(problem, res, None, plan.setting.tol)
-            costs.append(time.perf_counter() - t0)
-            if res.x is not None:
-                x_prev = res.x
-    # the budget is about the total, so a mean; trimmed of the largest samples, which on a
-    # busy machine are scheduler hiccups rather than the algorithm
-    kept = np.sort(costs)[: max(1, len(costs) - PROBE_TRIM)]
-    return float(np.mean(kept))
+def controller_for(solver: Solver, setting: Setting, k: int) -> GraspController:
+    """The experiment's hand: three PCWF fingers with the paper's mu."""
+    return GraspController(["PCWF"] * k, MU, solver=solver, tol=setting.tol,
+                           max_iter=setting.max_iter, time_limit=setting.time_limit)
 
 
-def _probe(plan: TrajectoryPlan, p: Pass, solver) -> None:
-    """Pick the highest control rate whose steps fit the budget: probe at stride 1, jump to
-    the stride that estimate asks for, and probe again there (warm starts farther apart
-    cost more iterations) until the estimate fits."""
-    measure(solver, plan.traj.problem(0), plan.setting)  # warm-up: caches, imports
-    n = len(plan.traj)
-
-    def fits(stride: int, cost: float) -> bool:
-        return math.ceil(n / stride) * cost * SAFETY <= plan.budget_s
-
-    i, cost = 0, _probe_cost(plan, solver, STRIDES[0])
-    while True:
-        if fits(STRIDES[i], cost) or i == len(STRIDES) - 1:
-            break
-        i = next((j for j in range(i + 1, len(STRIDES)) if fits(STRIDES[j], cost)),
-                 len(STRIDES) - 1)
-        cost = _probe_cost(plan, solver, STRIDES[i])
-    p.stride, p.step_cost_s, p.probed = STRIDES[i], cost, True
-
-
-def _check(plan: TrajectoryPlan, refs: ReferenceCache, problem, res, step: int) -> Check:
-    """Verified against the step's reference on the reference grid, else balance/cones."""
-    entry = refs.get(("trajectory", step), problem) if step % plan.reference_stride == 0 \
-        else None
-    c = check(problem, res, entry, plan.setting.tol)
+def _check(refs: ReferenceCache, traj: Trajectory, step: int, result, setting: Setting,
+           with_reference: bool) -> Check:
+    """Verified against the step's reference where one is computed, else balance/cones."""
+    problem = traj.problem(step)
+    key = ("trajectory", round(step / traj.rate, 6))
+    entry = refs.get(key, problem) if with_reference else None
+    c = check(problem, result, entry, setting.tol)
     return c if entry is not None else Check(c.status, False, c.gap, c.balance_residual,
                                              c.cone_margin, c.harness_error)
+
+
+def reference_step(traj: Trajectory, step: int) -> bool:
+    every = max(1, round(REFERENCE_EVERY_S * traj.rate))
+    return step % every == 0 or step == len(traj) - 1
 
 
 def run_pass(plan: TrajectoryPlan, p: Pass, solver: Solver, refs: ReferenceCache,
              progress: Callable[[str, int], None] | None = None) -> int:
     """Run one algorithm along the trajectory; rows go to the plan's table."""
-    s, traj = plan.setting, plan.traj
-    rate = plan.full_rate_hz / p.stride
-    x_prev = p.x_prev
-    rows: list[dict] = []
-    times = np.asarray(traj.times, float)
-    count = 0
-    t_pass = time.perf_counter()
-    for step in plan.steps(p)[p.resume_at:]:
-        if time.perf_counter() - t_pass > PASS_CAP * plan.budget_s:
-            break  # the probe was far off: keep the run's time bounded; resumable
-        with gc_paused():  # kinematics and solve: one control step, timed as a whole
+    s, traj = plan.setting, plan.trajectory(p.period_s)
+    ctl = controller_for(solver, s, traj.start.shape[0])
+    ctl.x_prev = p.x_prev if p.mode == "warm" else None
+    wrench, times = traj.wrench, traj.times
+    label = f"trajectory: {p.algorithm} {p.mode} @ {1.0 / p.period_s:g} Hz"
+    count, t_pass = 0, time.perf_counter()
+    for step in range(p.resume_at, len(traj)):
+        if time.perf_counter() - t_pass > plan.cap_s:
+            break  # cut: the rows so far are kept, a later run resumes the pass
+        if p.mode == "cold":
+            ctl.reset()
+        warm = ctl.x_prev is not None
+        with gc_paused():  # one control step, timed as a whole
             t0 = time.perf_counter()
-            problem = traj.problem(step)
-            kin = time.perf_counter() - t0
-            res = measure(solver, problem, s, start=x_prev)
-        c = _check(plan, refs, problem, res, step)
-        normals = (res.x[problem.normal_index] if res.x is not None
-                   else np.full(problem.k, math.nan))
-        rows.append({
-            "algorithm": p.algorithm, "settings": s.name, "rate_hz": float(rate),
-            "step": int(step), "t": float(times[step]), "kinematics_s": float(kin),
-            "setup_s": float(res.setup_s), "solve_s": float(res.solve_s),
-            "latency_s": float(kin + res.setup_s + res.solve_s), "status": str(c.status),
-            "verified": bool(c.verified), "iterations": int(res.iterations),
-            "objective": float(res.objective), "gap": float(c.gap), "warm": x_prev is not None,
+            P, N, T = traj.contact_arrays(step)
+            t1 = time.perf_counter()
+            out = ctl.step(P, N, wrench, T)
+            t2 = time.perf_counter()
+        assert out.result is not None
+        c = _check(refs, traj, step, out.result, s, reference_step(traj, step))
+        x = out.x
+        normals = x[ctl.normal_index] if x is not None else np.full(ctl.k, math.nan)
+        plan.table.add([{  # journaled at once: a kill loses no measured step
+            "algorithm": p.algorithm, "settings": s.name, "rate_hz": 1.0 / p.period_s,
+            "mode": p.mode, "step": int(step), "t": float(times[step]),
+            "kinematics_s": float(t1 - t0), "setup_s": float(out.result.setup_s),
+            "solve_s": float(t2 - t1), "latency_s": float(t2 - t0),
+            "deadline_miss": bool(t2 - t0 > p.period_s), "status": str(c.status),
+            "verified": bool(c.verified), "iterations": int(out.iterations),
+            "objective": float(out.objective), "gap": float(c.gap), "warm": warm,
             "normal_forces": [float(v) for v in normals],
-            "x": [] if res.x is None else [float(v) for v in res.x],
+            "x": [] if x is None else [float(v) for v in x],
             "harness_error": c.harness_error[:500],
-        })
-        if res.x is not None:
-            x_prev = res.x
-        plan.table.add(rows)  # journaled at once: a kill loses no measured step
+        }])
         count += 1
-        rows.clear()
         if progress and count % PROGRESS_EVERY == 0:
-            progress(f"trajectory: {p.algorithm} @ {rate:g} Hz", PROGRESS_EVERY)
+            progress(label, PROGRESS_EVERY)
     if progress and count % PROGRESS_EVERY:
-        progress(f"trajectory: {p.algorithm} @ {rate:g} Hz", count % PROGRESS_EVERY)
+        progress(label, count % PROGRESS_EVERY)
     plan.table.flush()
-    p.done = p.resume_at + count == len(plan.steps(p))
+    p.done = p.resume_at + count == len(traj)
     return count
 
 
@@ -246,13 +199,10 @@ def run_trajectory(plan: TrajectoryPlan, solvers: dict[str, Solver], refs: Refer
     return count
 
 
-def probe_all(plan: TrajectoryPlan, solvers: dict[str, Solver], refs: ReferenceCache) -> None:
-    """Decide the control rate of every pending pass, and compute the reference optima
-    (outside every pass's budget)."""
-    pending = [p for p in plan.passes if not p.done]
-    for p in pending:
-        if not p.probed:
-            _probe(plan, p, solvers[p.algorithm])
-    if pending:
-        for step in range(0, len(plan.traj), plan.reference_stride):
-            refs.get(("trajectory", step), plan.traj.problem(step))
+def prepare_references(plan: TrajectoryPlan, refs: ReferenceCache) -> None:
+    """The reference optima of every pending period, before any pass (off every clock)."""
+    for period in {p.period_s for p in plan.passes if not p.done}:
+        traj = plan.trajectory(period)
+        for step in range(len(traj)):
+            if reference_step(traj, step):
+                refs.get(("trajectory", round(step / traj.rate, 6)), traj.problem(step))

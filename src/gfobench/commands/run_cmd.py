@@ -8,8 +8,7 @@ from dataclasses import replace
 from gfobench.errors import UsageError
 
 QUICK = {"count": 1, "scaling_count": 1, "near_singular_count": 1, "repeat": 3,
-         "settings": ("mid",), "trajectory_budget_s": 0.5,
-         "time_limit_cap": 0.25}
+         "settings": ("mid",), "trajectory_cap_s": 0.5, "time_limit_cap": 0.25}
 
 
 def add_parser(subparsers) -> None:
@@ -41,8 +40,12 @@ def add_parser(subparsers) -> None:
                    help="a small grid (1 problem per set and size, 3 repetitions, setting mid, "
                         "short trajectory passes): under a minute")
     p.add_argument("--rerun", action="store_true", help="measure again rows already stored")
-    p.add_argument("--trajectory-budget", type=float, metavar="SECONDS",
-                   help="wall time per algorithm along the trajectory (default 12, quick 0.5)")
+    p.add_argument("--control-period", type=float, metavar="SECONDS",
+                   help="Table I's control period along the trajectory (default 0.07, the "
+                        "paper's; a 1 kHz table is always made beside it)")
+    p.add_argument("--trajectory-cap", type=float, metavar="SECONDS",
+                   help="wall time after which one trajectory pass is cut (default 20, "
+                        "quick 0.5)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=handle)
 
@@ -122,10 +125,15 @@ def config_from_args(args):
             if value < 1:
                 raise UsageError(f"--{opt} must be >= 1, got {value}")
             cfg = replace(cfg, **{opt: value})
-    if args.trajectory_budget is not None:
-        if not args.trajectory_budget > 0:
-            raise UsageError(f"--trajectory-budget must be > 0, got {args.trajectory_budget}")
-        cfg = replace(cfg, trajectory_budget_s=args.trajectory_budget)
+    if args.control_period is not None:
+        if not 1e-4 <= args.control_period <= 8.0:
+            raise UsageError(f"--control-period must be in [1e-4, 8] s, got "
+                             f"{args.control_period}")
+        cfg = replace(cfg, control_period_s=args.control_period)
+    if args.trajectory_cap is not None:
+        if not args.trajectory_cap > 0:
+            raise UsageError(f"--trajectory-cap must be > 0, got {args.trajectory_cap}")
+        cfg = replace(cfg, trajectory_cap_s=args.trajectory_cap)
     return cfg
 
 
@@ -137,7 +145,7 @@ def command_line(args) -> list[str]:
             argv += [f"--{opt}", *getattr(args, opt)]
     if args.fingers != "2-6":
         argv += ["--fingers", args.fingers]
-    for opt in ("count", "repeat", "trajectory_budget"):
+    for opt in ("count", "repeat", "control_period", "trajectory_cap"):
         if getattr(args, opt) is not None:
             argv += [f"--{opt.replace('_', '-')}", f"{getattr(args, opt):g}"]
     if args.seed != 0:

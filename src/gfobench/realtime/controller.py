@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gfobench import algorithms
-from gfobench.algorithms.base import Solver, Status
+from gfobench.algorithms.base import Solver, SolveResult, Status
 from gfobench.errors import InvalidProblem
 from gfobench.kernels import grasp as kgrasp
 from gfobench.problems.contact import Contact, ContactModel, parse_model
@@ -42,6 +42,7 @@ class ControlStep:
     objective: float  # phi(x); inf without forces
     time_s: float  # the whole step: grasp data and solve
     message: str = ""
+    result: SolveResult | None = None  # the solve as the harness returns it (claims, timing)
 
 
 class GraspController:
@@ -50,14 +51,16 @@ class GraspController:
     ``models``: per contact a ContactModel or its name; ``mu``: per contact (or one value);
     ``mu_torsion``: per contact [m] (SFCE only; None elsewhere); ``e0``: the weights of phi
     (default 1 on every normal force); ``algorithm`` / ``tol`` / ``max_iter`` /
-    ``time_limit`` / ``options`` as for ``gfobench.solve``.
+    ``time_limit`` / ``options`` as for ``gfobench.solve``, or ``solver``: a Solver instance
+    to use (and keep warm) instead of ``algorithm``.
     """
 
     def __init__(self, models: Sequence[ContactModel | str], mu: float | Sequence[float],
                  mu_torsion: Sequence[float | None] | None = None,
                  e0: Sequence[float] | None = None, *, algorithm: str = "maxdet-kkt",
                  tol: float | None = 1e-6, max_iter: int | None = None,
-                 time_limit: float | None = None, **options: object) -> None:
+                 time_limit: float | None = None, solver: Solver | None = None,
+                 **options: object) -> None:
         self.models = tuple(parse_model(m, f"contact {i}") for i, m in enumerate(models))
         k = len(self.models)
         if k == 0:
@@ -74,13 +77,15 @@ class GraspController:
         self.k = k
         self.n = sum(m.size for m in self.models)
         self.e0 = None if e0 is None else np.asarray(e0, float)
-        self.solver: Solver = algorithms.get(algorithm, **options)
-        self.algorithm = algorithm
+        self.solver: Solver = solver if solver is not None else algorithms.get(algorithm,
+                                                                                **options)
+        self.algorithm = self.solver.name
         self.tol, self.max_iter, self.time_limit = tol, max_iter, time_limit
         self._model = np.array([_CODE[m] for m in self.models], dtype=np.int64)
         self._off = np.zeros(k + 1, dtype=np.int64)
         self._off[1:] = np.cumsum([m.size for m in self.models])
         self._no_tangents = np.full((k, 3), np.nan)
+        self.normal_index = self._off[:-1] + np.array([m.normal_slot for m in self.models])
         self.x_prev: np.ndarray | None = None
 
     def reset(self) -> None:
@@ -133,4 +138,4 @@ class GraspController:
             kgrasp.world_forces(res.x, self._model, self._off, frames, forces)
         return ControlStep(res.x, forces, res.status, res.iterations,
                            res.objective if res.x is not None else math.inf,
-                           time.perf_counter() - t0, res.message)
+                           time.perf_counter() - t0, res.message, res)

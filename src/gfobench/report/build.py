@@ -12,7 +12,8 @@ from pathlib import Path
 from gfobench.report.about import columns_section, metadata_section, settings_section
 from gfobench.report.data import Stored, load
 from gfobench.report.figures import figures
-from gfobench.report.results import finger_tables, status_tables, table_i, trajectory_section
+from gfobench.report.results import finger_tables, status_tables
+from gfobench.report.trajectory import trajectory_sections
 
 REPORT = "report.md"
 
@@ -30,8 +31,7 @@ def render(data: Stored, figs: Sequence[tuple[str, str]]) -> str:
     notes = "\n".join(f"> **Note:** {n}" for n in data.notes)
     sections = [
         "# gfobench report", "", intro, "", notes, "",
-        table_i(data) if len(data.trajectory) else "## Table I\n\nNo trajectory in this run.",
-        "", trajectory_section(data),
+        trajectory_sections(data),
         "", finger_tables(data),
         "", status_tables(data),
         "", "## Figures", "",

@@ -118,31 +118,6 @@ def pctl(s: pd.Series, q: float) -> float:
     return percentile(v, q) if v.size else math.nan
 
 
-def traj_stats(data: Stored) -> dict[str, dict]:
-    """Per algorithm: latency statistics along the trajectory."""
-    out: dict[str, dict] = {}
-    t = data.trajectory
-    refs = reference_steps(t)
-    for a in data.algorithms():
-        d = t[t["algorithm"] == a]
-        if d.empty:
-            continue
-        lat = d["latency_s"]
-        ref = d[d["step"].isin(refs)]
-        out[a] = {
-            "rate": float(d["rate_hz"].iloc[0]), "steps": len(d),
-            "median": median(lat), "p95": pctl(lat, 95), "p99": pctl(lat, 99),
-            "max": float(lat.max()), "over": float((lat > data.deadline_s).mean()),
-            "kin": median(d["kinematics_s"]), "first": float(d.sort_values("step")
-                                                             ["latency_s"].iloc[0]),
-            "optimal": float((d["status"] == "optimal").mean()),
-            "verified_ref": float(ref["verified"].mean()) if len(ref) else math.nan,
-            "gap": finite_median(d["gap"]), "iterations": median(d["iterations"]),
-            "statuses": d["status"].value_counts().to_dict(),
-        }
-    return out
-
-
 def reference_steps(t: pd.DataFrame) -> set[int]:
     """Steps where a reference optimum was computed (the gap is not NaN there)."""
     return set(t.loc[~np.isnan(t["gap"].to_numpy(dtype=float)), "step"].tolist())
@@ -174,3 +149,9 @@ def profile_costs(res: pd.DataFrame, algs: Sequence[str]) -> tuple[np.ndarray, l
     cost = med.where(ok, np.inf).unstack("algorithm").reindex(columns=names)
     cost = cost.fillna(np.inf).to_numpy(dtype=float)
     return np.maximum(cost, 1e-9), names
+
+
+def table_i_period(data: Stored) -> float:
+    """Table I's control period [s] as the run stored it."""
+    info = data.last_run.get("trajectory") or {}
+    return float(info.get("table_i_period_s", 0.070))

@@ -4,8 +4,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from gfobench.report import plots
-from gfobench.report.data import FINGER_SETS, Stored, primary_setting, profile_costs
+from gfobench.report.data import (
+    FINGER_SETS,
+    Stored,
+    primary_setting,
+    profile_costs,
+    table_i_period,
+)
 
 
 def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
@@ -47,13 +55,17 @@ def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
         "that do not minimize phi (their success means a verified feasible point).")
     add("trajectory_latency.png",
         plots.trajectory_latency(traj, out / "trajectory_latency.png", algs, data.deadline_s),
-        "Distribution of the per-step latency along the trajectory, kinematics included "
-        "(empirical CDF; the dotted line is the 1 kHz deadline).")
+        "Distribution of the per-step latency along the trajectory at 1 kHz, kinematics "
+        "included, warm and cold (empirical CDF; the marker is the median, the dotted line "
+        "the 1 ms deadline).")
     maxdet = data.maxdet()
     baselines = data.baselines()
     add("trajectory_forces.png",
-        plots.trajectory_forces(traj, out / "trajectory_forces.png", maxdet, baselines),
-        "Optimal normal force of each finger along the trajectory (paper Figs. 9-11a): the "
+        plots.trajectory_forces(traj[(traj["mode"] == "warm")
+                                     & np.isclose(1.0 / traj["rate_hz"], table_i_period(data))],
+                                out / "trajectory_forces.png", maxdet, baselines),
+        "Optimal normal force of each finger along the trajectory at the paper's control "
+        "period, warm (paper Figs. 9-11a): the "
         "max-det algorithms (solid) coincide; dashed: baselines that minimize other costs "
         "(" + ", ".join(baselines) + ").  The feasible points of htl-phase1 and gradient "
         "are not drawn.")

@@ -192,27 +192,41 @@ def profile(costs: np.ndarray, algorithms: Sequence[str], path: Path,
     return _save(fig, path)
 
 
+_MARKERS = "os^vD<>pP*hX"
+
+
 @_styled
 def trajectory_latency(traj: pd.DataFrame, path: Path, algorithms: Sequence[str],
                        deadline_s: float) -> bool:
-    """Empirical distribution of the per-step latency (incl. kinematics), log scale."""
-    if traj.empty:
+    """Empirical distribution of the per-step latency (incl. kinematics), log scale: one
+    panel per mode (warm, cold) of the 1 / deadline_s Hz passes."""
+    d = traj[np.isclose(1.0 / traj["rate_hz"], deadline_s)] if not traj.empty else traj
+    if d.empty:
         return False
-    fig, ax = _subplots(figsize=(8.2, 4.2))
-    for i, a in enumerate(algorithms):
-        d = np.sort(traj.loc[traj["algorithm"] == a, "latency_s"].to_numpy()) * 1e3
-        if d.size == 0:
-            continue
-        rate = traj.loc[traj["algorithm"] == a, "rate_hz"].iloc[0]
-        ax.step(d, np.arange(1, d.size + 1) / d.size, where="post",
-                label=f"{a} ({rate:g} Hz)", **_style(i))
-    ax.axvline(deadline_s * 1e3, color="k", lw=0.8, ls=":")
-    ax.text(deadline_s * 1e3, 0.02, f" {deadline_s * 1e3:g} ms deadline", fontsize=7)
-    ax.set_xscale("log")
-    ax.set_xlabel("latency per control step incl. kinematics [ms]")
-    ax.set_ylabel("share of steps")
-    _outside_legend(ax)
-    ax.set_title("Per-step latency along the trajectory (empirical CDF)")
+    modes = [m for m in ("warm", "cold") if (d["mode"] == m).any()]
+    fig, axes = _subplots(1, len(modes), figsize=(5.2 * len(modes) + 2.2, 4.2), sharey=True)
+    axes = np.atleast_1d(axes)
+    for ax, mode in zip(axes, modes, strict=True):
+        dm = d[d["mode"] == mode]
+        for i, a in enumerate(algorithms):
+            v = np.sort(dm.loc[dm["algorithm"] == a, "latency_s"].to_numpy()) * 1e3
+            if v.size == 0:
+                continue
+            y = np.arange(1, v.size + 1) / v.size
+            ax.step(v, y, where="post", label=a, **_style(i, dashed=i >= 10))
+            j = np.searchsorted(y, 0.5)  # a marker at the median tells coinciding lines apart
+            ax.plot(v[j], y[j], _MARKERS[i % len(_MARKERS)], ms=4, color=_style(i)["color"])
+        ax.axvline(deadline_s * 1e3, color="k", lw=0.8, ls=":")
+        ax.text(deadline_s * 1e3, 0.02, f" {deadline_s * 1e3:g} ms", fontsize=7)
+        ax.set_xscale("log")
+        ax.set_xlabel("latency per control step incl. kinematics [ms]")
+        how = "from the previous forces" if mode == "warm" else "from scratch"
+        ax.set_title(f"{mode}: every step {how}",
+                     fontsize=8)
+    axes[0].set_ylabel("share of steps")
+    _outside_legend(axes[-1])
+    fig.suptitle(f"Per-step latency along the trajectory at {1 / deadline_s:g} Hz (CDF; "
+                 "marker: median)")
     return _save(fig, path)
 
 
