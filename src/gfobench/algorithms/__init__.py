@@ -10,6 +10,7 @@ from gfobench.errors import UnknownAlgorithm
 # name -> "module:Class"; modules are imported on first use (cvxpy is slow to import)
 _REGISTRY: dict[str, str] = {
     "liu-li": "gfobench.algorithms.liu_li:LiuLi",
+    "liu-li-paper": "gfobench.algorithms.liu_li:LiuLiPaper",
     "htl": "gfobench.algorithms.htl:HTL",
     "htl-phase1": "gfobench.algorithms.htl_phase1:HTLPhase1",
     "gradient": "gfobench.algorithms.gradient:Gradient",

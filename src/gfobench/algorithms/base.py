@@ -179,6 +179,8 @@ class Solver(ABC):
     description: ClassVar[str]
     #: how ``tol`` / ``max_iter`` map onto the algorithm's own stopping rule
     stopping: ClassVar[str] = ""
+    #: what this row of a table is: objective or barrier; step rule; start (one line)
+    variant: ClassVar[str] = ""
     #: options of this class (those of its bases are inherited, see ``declared_options``)
     OPTIONS: ClassVar[tuple[Option, ...]] = (
         Option("record", bool, True, "keep every iterate's forces (the result's history)"),

@@ -258,6 +258,9 @@ class BHM(Solver):
     stopping = ("duality gap of the dual point Z (every iteration) or the reduced Newton "
                 "decrement (every 50 iterations) <= tol, in the barrier's own objective; "
                 "max_iter flow steps.")
+    variant = ("log-det barrier (the [38] variant, max-det optimum); flow (12), BB step with "
+               "nonmonotone search (gfobench's); full projection on-line; start: Liu-Li "
+               "initial point; stop: duality gap <= tol")
     warm_start = WarmStart.PROJECTED
     default_tol = 1e-11
     default_max_iter = 5000

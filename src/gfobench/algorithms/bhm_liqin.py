@@ -70,6 +70,9 @@ def liqin_projection(off: LiQinOffline, B2: sp.csr_matrix) -> Projection:
 class BHMLiQin(BHM):
     name = "bhm-liqin"
     description = "BHM gradient flow with Li-Qin's off-line/on-line block inverse"
+    variant = ("log-det barrier; flow (12), BB step with nonmonotone search (gfobench's); "
+               "Li-Qin projection (B11^-1 off-line, 6 x 6 Delta on-line); start: Liu-Li "
+               "initial point; stop: duality gap <= tol")
 
     def setup(self, problem: GraspProblem) -> Any:
         return self.cached_offline(problem, liqin_offline)

@@ -158,6 +158,7 @@ class _CvxpyMaxdet(Solver):
 class CvxpyClarabel(_CvxpyMaxdet):
     name = "cvxpy-clarabel"
     description = "max-det problem via cvxpy log_det (Parameters, built once) solved by Clarabel"
+    variant = "max-det (15) in x; cvxpy log_det, Clarabel interior point; cold"
     solver = cp.CLARABEL
     default_max_iter = 200
     stopping = ("Clarabel tol_gap_abs = tol, tol_gap_rel = tol/100, "
@@ -173,6 +174,7 @@ class CvxpyClarabel(_CvxpyMaxdet):
 class CvxpySCS(_CvxpyMaxdet):
     name = "cvxpy-scs"
     description = "max-det problem via cvxpy log_det (Parameters, built once) solved by SCS"
+    variant = "max-det (15) in x; cvxpy log_det, SCS (first order); cold"
     solver = cp.SCS
     default_tol = 1e-6
     default_max_iter = 100_000

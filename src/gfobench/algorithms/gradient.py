@@ -20,6 +20,8 @@ class Gradient(Solver):
     description = "Liu-Li Algorithm 1: gradient ascent on lambda_min(Q~(y)) to a feasible point"
     stopping = ("as soon as lambda_min(Q~(y)) > 0; failure when ||dy|| < delta; max_iter "
                 "ascent steps (N of Algorithm 1).")
+    variant = ("feasibility: ascent on lambda_min(Q~(y)), steepest-ascent Polyak step (or "
+               "the printed fixed h); start: y(0) = 0")
     maxdet = False
     default_max_iter = 1000
     OPTIONS = (

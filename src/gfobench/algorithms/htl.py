@@ -12,6 +12,8 @@ PHASE1_MAX_ITER = 200
 class HTL(NewtonMaxDet):
     name = "htl"
     description = "Han-Trinkle-Li max-det interior point from the HTL phase I (fails if singular)"
+    variant = ("max-det (15); damped Newton on y; start: HTL phase I (18)-(20), `singular` "
+               "where it is; stop: Newton decrement^2/2 <= tol")
 
     def initial(self, problem, start, deadline):
         return initial_point(problem, start, on_singular="fail", max_iter=PHASE1_MAX_ITER,

@@ -15,6 +15,7 @@ class HTLPhase1(Solver):
     description = "HTL phase I: a strictly feasible point by min t s.t. Q~(y) + tI >= 0"
     stopping = ("as soon as t < 0 (a strictly feasible point), or when a centred point "
                 "certifies t* >= 0 (infeasible); max_iter barrier Newton steps.")
+    variant = "feasibility: min t s.t. Q~(y) + t I >= 0 by a barrier method; start: y = 0"
     maxdet = False
     default_max_iter = 200
 

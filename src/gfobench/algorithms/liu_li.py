@@ -19,6 +19,25 @@ class LiuLi(NewtonMaxDet):
                choices=("identity", "zero")),
     )
 
+    variant = ("max-det (15); damped Newton on y; start: phase I, or where singular "
+               "Algorithm 1 from the rank test's y_I (gfobench's start); stop: Newton "
+               "decrement^2/2 <= tol")
+
     def initial(self, problem, start, deadline):
         return initial_point(problem, start, on_singular="gradient", deadline=deadline,
                              h=self.options["h"], gradient_start=self.options["gradient_start"])
+
+
+class LiuLiPaper(LiuLi):
+    """Algorithm 2 as printed: Algorithm 1 from y(0) = 0 where phase I is singular."""
+
+    name = "liu-li-paper"
+    description = "Liu-Li Algorithm 2 as printed: Algorithm 1 from y(0) = 0 where singular"
+    variant = ("max-det (15); damped Newton on y; start: phase I, or where singular "
+               "Algorithm 1 from y(0) = 0 as printed (steepest-ascent Polyak step); stop: "
+               "Newton decrement^2/2 <= tol")
+    OPTIONS = (
+        Option("gradient_start", str, "zero", "Algorithm 1's y(0) on singular grasps: the "
+               "paper's y(0) = 0 (zero) or the rank test's y_I (identity)",
+               choices=("identity", "zero")),
+    )

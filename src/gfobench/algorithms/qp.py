@@ -100,6 +100,7 @@ def qp_cost(x: np.ndarray, e0: np.ndarray, w: float) -> float:
 
 
 class _PyramidQP(Solver):
+    variant = "another objective: min ||x||^2 on inscribed pyramids (linearized cones)"
     maxdet = False
     strict = False
     exact_cones = False  # inscribed pyramids: may call a feasible grasp infeasible

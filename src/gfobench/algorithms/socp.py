@@ -73,6 +73,7 @@ def socp_structure(problem: GraspProblem) -> SocpStructure:
 class SocpClarabel(Solver):
     name = "socp-clarabel"
     description = "minimum total normal force under the friction SOCs (Boyd-Wegbreit), Clarabel"
+    variant = "another objective: min total normal force on the exact SOCs (boundary optimum)"
     maxdet = False
     strict = False
     default_max_iter = 200

@@ -77,7 +77,7 @@ def algorithm_info(name: str) -> dict:
     """What the report says about an algorithm (stored with the run)."""
     cls = algorithms.solver_class(name)
     solver = cls()
-    return {"description": cls.description, "stopping": cls.stopping,
+    return {"description": cls.description, "stopping": cls.stopping, "variant": cls.variant,
             "maxdet": bool(solver.maxdet), "strict": bool(solver.strict),
             "exact_cones": bool(solver.exact_cones), "warm_start": str(cls.warm_start),
             "default_max_iter": int(cls.default_max_iter),
