@@ -3,6 +3,8 @@ gradient method where it is singular, then the max-det problem (15) by damped Ne
 
 from __future__ import annotations
 
+from typing import ClassVar
+
 from gfobench.algorithms.base import Option
 from gfobench.algorithms.initial_point import initial_point
 from gfobench.algorithms.maxdet_solver import NewtonMaxDet
@@ -11,7 +13,7 @@ from gfobench.algorithms.maxdet_solver import NewtonMaxDet
 class LiuLi(NewtonMaxDet):
     name = "liu-li"
     description = "Liu-Li Algorithm 2: phase I or gradient initial point, then max-det Newton"
-    OPTIONS = (
+    OPTIONS: ClassVar[tuple[Option, ...]] = (
         Option("h", float, None, "Algorithm 1's fixed step (None: steepest ascent, Polyak step)",
                nullable=True),
         Option("gradient_start", str, "identity", "Algorithm 1's y(0) on singular grasps: the "

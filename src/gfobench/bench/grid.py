@@ -12,10 +12,13 @@ fails or raises is a row with its status; the run goes on.
 from __future__ import annotations
 
 import hashlib
+import math
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from gfobench import algorithms
 from gfobench.algorithms.base import Solver, SolveResult
@@ -146,6 +149,8 @@ def result_row(case: Case, algorithm: str, setting: Setting, repetition: int,
         "seed": int(case.seed),
         "message": str(result.message)[:500],
         "harness_error": c.harness_error[:500],
+        "force_max": (float(np.max(np.abs(result.x[case.problem.normal_index])))
+                      if result.x is not None else math.nan),
     }
 
 

@@ -29,6 +29,7 @@ from gfobench.bench.metadata import (
     set_aside_damaged_metadata,
     update_last_run,
 )
+from gfobench.bench.paper_numbers import collect as collect_paper_numbers
 from gfobench.bench.rundir import RunLock, check_resumable, run_key
 from gfobench.bench.schema import RESULTS
 from gfobench.bench.trajectory import (
@@ -138,8 +139,10 @@ def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
         if plan is not None:
             summary.trajectory_rows = run_trajectory(plan, solvers, refs,
                                                      progress=progress.update)
-        progress.update("convergence data")
+        progress.update("convergence data, the paper's numbers")
         collect_convergence(out, algs, config.rerun)
+        if "paper" in config.sets:
+            collect_paper_numbers(out, config.rerun)
         progress.update("done")
         finished = True
     finally:

@@ -162,9 +162,10 @@ RESULTS = Schema(
         ("seed", "int64"),  # base seed of the problem set
         ("message", "string"),  # the solver's message (why it stopped)
         ("harness_error", "string"),  # a verifier/reference crash ("" if none): not the solver's
+        ("force_max", "float64"),  # the largest |x_n| [N]; nan without x
     ),
     key=("problem", "set", "algorithm", "settings", "repetition"),
-    defaults={"harness_error": ""},
+    defaults={"harness_error": "", "force_max": float("nan")},
 )
 
 TRAJECTORY = Schema(

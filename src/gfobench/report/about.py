@@ -39,6 +39,7 @@ COLUMN_DOC = {
     "cone_margin": "lambda_min(Q(x)) (> 0: strictly inside every friction cone)",
     "seed": "base seed of the problem generators",
     "message": "the solver's own message",
+    "force_max": "the largest normal force max |x_n| of the result [N] (NaN without forces)",
     "harness_error": "a crash of the verifier or the reference optimum (empty when none): "
                      "the harness's fault, not the algorithm's",
 }

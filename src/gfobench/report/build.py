@@ -12,13 +12,14 @@ from pathlib import Path
 from gfobench.report.about import columns_section, metadata_section, settings_section
 from gfobench.report.data import Stored, load
 from gfobench.report.figures import figures
+from gfobench.report.paper import paper_section
 from gfobench.report.results import finger_tables, status_tables
 from gfobench.report.trajectory import trajectory_sections
 
 REPORT = "report.md"
 
 
-def render(data: Stored, figs: Sequence[tuple[str, str]]) -> str:
+def render(data: Stored, figs: Sequence[tuple[str, str]], out: Path | None = None) -> str:
     res = data.results
     n_prob = res.groupby(["set", "problem"]).ngroups if len(res) else 0
     intro = (
@@ -32,6 +33,7 @@ def render(data: Stored, figs: Sequence[tuple[str, str]]) -> str:
     sections = [
         "# gfobench report", "", intro, "", notes, "",
         trajectory_sections(data),
+        "", paper_section(data, out) if out is not None else "",
         "", finger_tables(data),
         "", status_tables(data),
         "", "## Figures", "",
@@ -53,7 +55,7 @@ def build(out: Path) -> Path:
     figs = figures(data, out)
     path = out / REPORT
     tmp = out / f".{REPORT}.tmp"
-    tmp.write_text(render(data, figs))
+    tmp.write_text(render(data, figs, out))
     tmp.replace(path)
     return path
 
