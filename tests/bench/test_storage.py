@@ -22,7 +22,7 @@ def _row(i: int = 0, **over) -> dict:
         "algorithm": "htl", "settings": "mid", "repetition": 0, "status": "optimal",
         "verified": True, "iterations": 5, "time_s": 1e-3, "setup_s": 0.0, "solve_s": 1e-3,
         "objective": 15.07, "gap": 1e-9, "balance_residual": 1e-12, "cone_margin": 0.1,
-        "seed": 0, "message": "", "harness_error": "",
+        "seed": 0, "message": "", "harness_error": "", "force_max": 7.9,
     }
     row.update(over)
     return row
