@@ -14,6 +14,7 @@ from gfobench.report.data import Stored, load
 from gfobench.report.figures import figures
 from gfobench.report.paper import paper_section
 from gfobench.report.results import finger_tables, status_tables
+from gfobench.report.special import near_singular_section, scaling_section
 from gfobench.report.trajectory import trajectory_sections
 
 REPORT = "report.md"
@@ -36,6 +37,8 @@ def render(data: Stored, figs: Sequence[tuple[str, str]], out: Path | None = Non
         "", paper_section(data, out) if out is not None else "",
         "", finger_tables(data),
         "", status_tables(data),
+        "", scaling_section(data),
+        "", near_singular_section(data),
         "", "## Figures", "",
         "\n\n".join(f"![{cap}]({name})\n\n*{cap}*" for name, cap in figs) or "No figures.",
         "", settings_section(data),

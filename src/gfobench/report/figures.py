@@ -14,6 +14,7 @@ from gfobench.report.data import (
     profile_costs,
     table_i_period,
 )
+from gfobench.report.special import scaling_fit
 
 
 def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
@@ -69,4 +70,9 @@ def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
         "max-det algorithms (solid) coincide; dashed: baselines that minimize other costs "
         "(" + ", ".join(baselines) + ").  The feasible points of htl-phase1 and gradient "
         "are not drawn.")
+    sc = res[(res["set"] == "scaling") & (res["settings"] == setting)]
+    add("scaling.png", not sc.empty and plots.scaling(scaling_fit(sc), out / "scaling.png", algs),
+        "Median time per solve against the number of contacts, log-log, on the scaling set "
+        f"(setting `{setting}`), with each algorithm's fitted slope (1 = linear in the "
+        "contacts); sizes where an algorithm failed to verify every problem are left out.")
     return made

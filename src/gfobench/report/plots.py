@@ -264,3 +264,28 @@ def trajectory_forces(traj: pd.DataFrame, path: Path, algorithms: Sequence[str],
     axes[-1].legend(fontsize=6)
     fig.suptitle("Optimal normal forces along the trajectory")
     return _save(fig, path)
+
+
+@_styled
+def scaling(fits: dict, path: Path, algorithms: Sequence[str]) -> bool:
+    """Median time per solve against contacts, log-log, with each algorithm's slope."""
+    names = [a for a in algorithms if a in fits]
+    if not names:
+        return False
+    fig, ax = _subplots(figsize=(8.2, 4.4))
+    for i, a in enumerate(names):
+        slope, med = fits[a]
+        k = np.array(sorted(med))
+        ax.plot(k, [med[v] * 1e3 for v in k], marker=_MARKERS[i % len(_MARKERS)], ms=4,
+                label=f"{a} (slope {slope:.2f})" if np.isfinite(slope) else a,
+                **_style(i, dashed=i >= 10))
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("contacts")
+    ax.set_ylabel("median time per solve [ms]")
+    ax.set_xticks(sorted({v for a in names for v in fits[a][1]}))
+    ax.get_xaxis().set_major_formatter(mpl.ticker.ScalarFormatter())
+    ax.get_xaxis().set_minor_formatter(mpl.ticker.NullFormatter())
+    _outside_legend(ax)
+    ax.set_title("Time per solve against the number of contacts (scaling set)")
+    return _save(fig, path)
