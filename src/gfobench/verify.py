@@ -81,13 +81,13 @@ def verify(
             own = result.own_objective
             checks = checks and own is not None and own - own_reference <= gap_tolerance(
                 tol, own_reference)
-    if result.status == Status.OPTIMAL:
+    if result.status in (Status.OPTIMAL, Status.FEASIBLE):
         verified = checks
     elif result.status == Status.INFEASIBLE:
         verified = reference is None and check_gap
     else:
         verified = False
-    wrong = (result.status == Status.OPTIMAL and not checks) or (
+    wrong = (result.status in (Status.OPTIMAL, Status.FEASIBLE) and not checks) or (
         result.status == Status.INFEASIBLE and reference is not None and result.exact_cones
         and check_gap)
     return Verification(balance, cone, soc, gap, verified,

@@ -63,6 +63,6 @@ def test_experiment_converges_within_ten_newton_steps_from_phase1():
 def test_gradient_solver_returns_strictly_feasible_point():
     for p in (example1(), experiment()):
         r = gfobench.solve(p, "gradient")
-        assert r.status == "optimal"
+        assert r.status == "feasible"  # a feasibility method: a point, not an optimum
         assert p.min_eig(r.x) > 0
         np.testing.assert_allclose(p.G @ r.x, p.wrench, atol=1e-10)

@@ -60,8 +60,8 @@ def test_gradient_method_from_zero_reaches_a_feasible_point_on_singular_grasps(s
     solved = 0
     for p in singular:
         r = algorithms.get("gradient").solve(p, max_iter=5000)
-        assert r.status in ("optimal", "max_iter"), (p.name, r.status)
-        if r.status == "optimal":
+        assert r.status in ("feasible", "max_iter"), (p.name, r.status)
+        if r.status == "feasible":
             solved += 1
             assert p.min_eig(r.x) > 0
     assert solved >= len(singular) // 2

@@ -33,6 +33,7 @@ class Status(StrEnum):
     """The status of a solve (a ``str``: ``Status.OPTIMAL == "optimal"``)."""
 
     OPTIMAL = "optimal"
+    FEASIBLE = "feasible"  # a strictly feasible point (feasibility-only methods: no optimum)
     INFEASIBLE = "infeasible"  # the grasp cannot hold its wrench
     SINGULAR = "singular"  # HTL phase I is singular here (rank test)
     MAX_ITER = "max_iter"
@@ -149,7 +150,9 @@ class SolveResult:
 
     @property
     def ok(self) -> bool:
-        return self.status == Status.OPTIMAL
+        """The solve did what it claims: optimal forces, or a feasible point from a
+        feasibility-only method."""
+        return self.status in (Status.OPTIMAL, Status.FEASIBLE)
 
 
 class Deadline:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from gfobench.algorithms.base import Option, RunOutput, Solver
+from gfobench.algorithms.base import Option, RunOutput, Solver, Status
 from gfobench.algorithms.initial_point import gradient_point, infeasible_balance
 
 
@@ -39,5 +39,6 @@ class Gradient(Solver):
         o = self.options
         ip = gradient_point(problem, o["y0"], h=o["h"], delta=o["delta"], max_iter=max_iter,
                             deadline=deadline)
-        return RunOutput(ip.status, ip.x, ip.y, ip.message, ip.iterations,
+        status = Status.FEASIBLE if ip.status == Status.OPTIMAL else ip.status
+        return RunOutput(status, ip.x, ip.y, ip.message, ip.iterations,
                          own_objective=ip.lambda_min)

@@ -6,7 +6,7 @@ The result is a strictly feasible point, not an optimum of phi (``maxdet = False
 
 from __future__ import annotations
 
-from gfobench.algorithms.base import RunOutput, Solver
+from gfobench.algorithms.base import RunOutput, Solver, Status
 from gfobench.algorithms.initial_point import initial_point
 
 
@@ -22,4 +22,5 @@ class HTLPhase1(Solver):
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
         ip = initial_point(problem, None, on_singular="fail", max_iter=max_iter,
                            deadline=deadline)
-        return RunOutput(ip.status, ip.x, ip.y, ip.message, ip.iterations)
+        status = Status.FEASIBLE if ip.status == Status.OPTIMAL else ip.status
+        return RunOutput(status, ip.x, ip.y, ip.message, ip.iterations)

@@ -174,8 +174,8 @@ def handle(args) -> int:
     return 0
 
 
-_SHORT = {"optimal": "opt", "infeasible": "inf", "singular": "sing", "max_iter": "max",
-          "time_limit": "time", "failed": "fail", "wrong": "WRONG"}
+_SHORT = {"optimal": "opt", "feasible": "feas", "infeasible": "inf", "singular": "sing",
+          "max_iter": "max", "time_limit": "time", "failed": "fail", "wrong": "WRONG"}
 
 
 def print_summary(out, summary, console) -> None:

@@ -169,4 +169,5 @@ def handle(args) -> int:
     else:
         for rep in reports:
             _print_human(rep)
-    return 0 if all(r["status"] == "optimal" for r in reports) else 1
+    ok = ("optimal", "feasible")
+    return 0 if all(r["status"] in ok and r["verified"] for r in reports) else 1

@@ -41,7 +41,7 @@ def pass_stats(d: pd.DataFrame, expected: int | None) -> dict:
     d = d.sort_values("step")
     lat = d["latency_s"].to_numpy(float)
     refs = d[~np.isnan(d["gap"].to_numpy(float))]
-    bad = d[d["status"] != "optimal"]
+    bad = d[~d["status"].isin(("optimal", "feasible"))]
     failures = "; ".join(
         f"`{st}` at t = {_ranges(g['step'].to_numpy(), g['t'].to_numpy())}"
         for st, g in bad.groupby("status", sort=True))
@@ -49,7 +49,7 @@ def pass_stats(d: pd.DataFrame, expected: int | None) -> dict:
         "steps": len(d), "expected": expected, "median": float(np.median(lat)),
         "p95": float(np.percentile(lat, 95)), "max": float(lat.max()),
         "mean_it": float(d["iterations"].mean()), "max_it": int(d["iterations"].max()),
-        "success": float((d["status"] == "optimal").mean()),
+        "success": float(d["status"].isin(("optimal", "feasible")).mean()),
         "verified": float(refs["verified"].mean()) if len(refs) else math.nan,
         "misses": int(d["deadline_miss"].sum()), "failures": failures,
         "kinematics": float(np.median(d["kinematics_s"])),
@@ -101,8 +101,8 @@ def _table(data: Stored, period: float, mode: str, with_paper: bool) -> str:
     if with_paper:
         header.append("Paper (68040)")
     header += ["Steps", "Median [ms]", "p95 [ms]", "Max [ms]", "Ratio to LMI",
-               "Iterations mean / max", "Optimal", "Verified (ref. steps)",
-               f"Misses (> {period * 1e3:g} ms)", "Steps not optimal"]
+               "Iterations mean / max", "Solved", "Verified (ref. steps)",
+               f"Misses (> {period * 1e3:g} ms)", "Steps not solved"]
     return md_table(header, rows)
 
 
