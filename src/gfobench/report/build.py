@@ -15,6 +15,7 @@ from gfobench.report.figures import figures
 from gfobench.report.paper import paper_section
 from gfobench.report.results import finger_tables, status_tables
 from gfobench.report.special import near_singular_section, scaling_section
+from gfobench.report.summary import status_line, summary_section
 from gfobench.report.trajectory import trajectory_sections
 
 REPORT = "report.md"
@@ -32,8 +33,9 @@ def render(data: Stored, figs: Sequence[tuple[str, str]], out: Path | None = Non
     )
     notes = "\n".join(f"> **Note:** {n}" for n in data.notes)
     sections = [
-        "# gfobench report", "", intro, "", notes, "",
-        trajectory_sections(data),
+        "# gfobench report", "", status_line(data), "", intro, "", notes, "",
+        summary_section(data),
+        "", trajectory_sections(data),
         "", paper_section(data, out) if out is not None else "",
         "", finger_tables(data),
         "", status_tables(data),

@@ -155,3 +155,9 @@ def table_i_period(data: Stored) -> float:
     """Table I's control period [s] as the run stored it."""
     info = data.last_run.get("trajectory") or {}
     return float(info.get("table_i_period_s", 0.070))
+
+
+def right_answer(d: pd.DataFrame) -> pd.Series:
+    """Rows whose status is the right answer: verified (optimal, feasible or infeasible), or
+    ``singular``, which the rank test decides exactly (HTL's correct report)."""
+    return d["verified"] | (d["status"] == "singular")

@@ -13,6 +13,7 @@ from gfobench.report.data import (
     pctl,
     primary_setting,
     problem_medians,
+    right_answer,
 )
 from gfobench.report.format import fmt_gap, fmt_ms, fmt_num, fmt_pct, md_table
 from gfobench.report.metrics import normalized_sgm
@@ -23,6 +24,7 @@ SGM_SHIFT_S = 1e-4
 
 
 def finger_tables(data: Stored) -> str:
+    """Random grasps: one table per setting with the number of fingers as columns."""
     res = data.results
     res = res[res["set"].isin(FINGER_SETS)]
     if res.empty:
@@ -31,39 +33,38 @@ def finger_tables(data: Stored) -> str:
     sinfo = data.settings_info()
     maxdet = data.maxdet()
     parts = [
-        "## Per number of fingers",
+        "## Random grasps per number of fingers",
         "",
-        f"Random force-closure grasps (set {', '.join(FINGER_SETS)}), per tolerance setting "
-        "and number of fingers.  Success: share of solves verified optimal.  SGM: shifted "
-        f"geometric mean of the per-problem median time (shift {SGM_SHIFT_S * 1e3:g} ms; a "
-        "problem the algorithm did not solve counts as the setting's time limit), divided "
-        "by the best max-det algorithm's (1 = the fastest of those that minimize the same "
-        "objective phi; the baselines that solve another problem are set against it too, "
-        "so a value < 1 means faster than the best max-det algorithm).  Times over every "
-        "solve.",
+        f"Random force-closure grasps (set {', '.join(FINGER_SETS)}).  Per number of fingers: "
+        "median time [ms] of a cold solve and, in brackets, the share verified (optimal, or "
+        "a verified feasible point for the feasibility methods).  SGM: shifted geometric "
+        f"mean of the per-problem median times over every size (shift {SGM_SHIFT_S * 1e3:g} "
+        "ms; a problem not solved counts as the setting's time limit), divided by the best "
+        "max-det algorithm's (1 = the fastest of those that minimize phi; < 1 for a "
+        "baseline means faster, on its own problem).",
     ]
     for setting in sorted(res["settings"].unique(),
                           key=lambda s: list(sinfo).index(s) if s in sinfo else 99):
         tl = float(sinfo.get(setting, {}).get("time_limit", 1.0))
         ds = res[res["settings"] == setting]
-        for k in sorted(ds["fingers"].unique()):
-            d = ds[ds["fingers"] == k]
-            medians = problem_medians(d, tl)
-            sgm = normalized_sgm(medians, SGM_SHIFT_S, among=maxdet) if medians else {}
-            rows = []
-            for a in algs:
-                g = d[d["algorithm"] == a]
-                if g.empty:
-                    continue
-                rows.append([f"`{a}`", str(g["problem"].nunique()),
-                             fmt_pct(float(g["verified"].mean())), fmt_num(sgm.get(a, math.nan)),
-                             fmt_ms(median(g["time_s"])), fmt_ms(pctl(g["time_s"], 95)),
-                             fmt_num(median(g["iterations"]), "g"),
-                             fmt_gap(finite_median(g["gap"]))])
-            parts += ["", f"### {k} fingers, setting `{setting}`", "",
-                      md_table(["Algorithm", "Problems", "Success", "SGM time (1 = best)",
-                              "Median [ms]", "p95 [ms]", "Median iterations", "Median gap"],
-                             rows)]
+        sizes = sorted(ds["fingers"].unique())
+        medians = problem_medians(ds, tl)
+        sgm = normalized_sgm(medians, SGM_SHIFT_S, among=maxdet) if medians else {}
+        rows = []
+        for a in algs:
+            g = ds[ds["algorithm"] == a]
+            if g.empty:
+                continue
+            cells = []
+            for k in sizes:
+                gk = g[g["fingers"] == k]
+                cells.append(f"{fmt_ms(median(gk['time_s']))} "
+                             f"({fmt_pct(float(gk['verified'].mean()))})" if len(gk) else "–")
+            rows.append([f"`{a}`", fmt_num(sgm.get(a, math.nan)), *cells,
+                         fmt_ms(pctl(g["time_s"], 99)), fmt_gap(finite_median(g["gap"]))])
+        parts += ["", f"Setting `{setting}`:", "",
+                  md_table(["Algorithm", "SGM (1 = best)", *[f"{k} fingers" for k in sizes],
+                            "p99 [ms], all", "Median gap"], rows)]
     return "\n".join(parts)
 
 
@@ -96,13 +97,16 @@ def status_tables(data: Stored) -> str:
             if g.empty:
                 continue
             counts = first[first["algorithm"] == a]["status"].value_counts()
+            right = float(right_answer(g).mean())
             rows.append([f"`{a}`"] + [str(int(counts.get(s, 0))) for s in statuses]
-                        + [fmt_pct(float(g["verified"].mean())), fmt_ms(median(g["time_s"])),
+                        + [fmt_pct(right), fmt_ms(median(g["time_s"])),
                            fmt_gap(finite_median(g["gap"]))])
         parts += ["", f"## {title}", "",
                   f"{text}  Setting `{setting}`; status counts over the "
-                  f"{first['problem'].nunique()} problems (first repetition); verified share "
-                  "and median time over every solve.",
+                  f"{first['problem'].nunique()} problems (first repetition); the share of "
+                  "right answers (verified optimal / feasible / infeasible, or `singular`, "
+                  "HTL's correct report of a singular phase I) and the median time over "
+                  "every solve.",
                   "", md_table(["Algorithm"] + [f"`{s}`" for s in statuses]
-                             + ["Verified", "Median [ms]", "Median gap"], rows)]
+                             + ["Right answer", "Median [ms]", "Median gap"], rows)]
     return "\n".join(parts).lstrip("\n")
