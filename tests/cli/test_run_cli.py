@@ -40,7 +40,8 @@ def test_run_writes_results_report_and_figures(e2e):
     assert (traj["latency_s"] >= traj["kinematics_s"]).all()
     report = (e2e / "report.md").read_text()
     assert "## Table I" in report and "LMI (HTL max-det)" in report
-    assert "### 3 fingers, setting `mid`" in report
+    assert "## Which algorithm?" in report and "| 3 fingers |" in report
+    assert report.splitlines()[2].startswith("> This report comes from a **quick** run")
     assert "## Singular set" in report and "## Infeasible set" in report
     pngs = sorted(p.name for p in e2e.glob("*.png"))
     assert len(pngs) >= 6
