@@ -46,6 +46,10 @@ def verify(
     """Check ``result`` against the problem and the reference optimum, by the result's own
     claims (``result.maxdet``, ``result.strict``, ``result.exact_cones``).
 
+    Returns a Verification: the balance residual ||G x - f_o|| / max(1, ||f_o||), the cone
+    margin lambda_min(Q(x)), the gap phi(x) - phi*, ``verified`` and ``status`` (the
+    result's, or ``wrong`` for a claim the checks refute).
+
     ``reference`` is phi*'s (``reference_optimum``; None when the grasp cannot hold its
     wrench).  ``tol`` defaults to the tol the result was solved with.  A result that does
     not minimize phi is checked for balance and cones, and, when ``own_reference`` (the

@@ -120,6 +120,14 @@ class RunOutput:
 class SolveResult:
     """One solve: forces, status and timings; phi is computed by the harness, off the clock.
 
+    ``x``: the forces (None when the solve gives none), stacked per contact in its frame
+    (see GraspProblem; ``problem.forces_world(x)`` in the object frame); ``status``: a
+    Status; ``objective``: phi(x) (inf outside the open cones); ``iterations``: the
+    algorithm's own count; ``setup_s`` / ``solve_s``: off-line / on-line seconds;
+    ``history``: per-iterate phi and lambda_min (solvers built with ``record=True``);
+    ``certificate``: for ``infeasible`` from a certifying solver, a wrench-space w with
+    G^T w in the dual cones and w . f_o < 0.
+
     The result also carries what its solver claims about it, so that ``gfobench.verify``
     judges it by those claims: ``maxdet`` (x minimizes phi), ``strict`` (x strictly inside
     the cones), ``exact_cones`` (``infeasible`` is about the true cones), the ``tol`` it

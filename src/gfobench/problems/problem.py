@@ -48,7 +48,21 @@ MAX_FILE_CONTACTS = 256  # contacts per problem in a file (the paper's algorithm
 
 @dataclass(frozen=True, eq=False)
 class GraspProblem:
-    """One GFO problem: find x with G x = f_o and Q(x) > 0 minimizing phi(x)."""
+    """One GFO problem: find x with G x = f_o and Q(x) > 0 minimizing phi(x).
+
+    - ``contacts``: the Contacts (positions [m] and inward normals in the object frame O,
+      models, friction), validated at construction.
+    - ``wrench``: f_o = (force [N], moment [N m]) that the fingers apply to the object,
+      in O, with G x = f_o.  To hold a body of mass m against gravity g (a vector in O),
+      f_o = (-m g, 0): e.g. (0, 0, +4.905, 0, 0, 0) holds 0.5 kg with gravity along -z.
+    - ``e0``: the weights of phi (default 1 on every normal component, 0 elsewhere).
+    - ``name``: a label (at most 256 characters).
+
+    The forces x are stacked per contact in its frame [t1, t2, n]: (x_t1, x_t2, x_n) for
+    PCWF, (x_t1, x_t2, x_n, x_tau) for SFCE (x_tau a moment about n [N m]), (x_n) for FPC;
+    ``forces_world(x)`` gives them in O.  Derived data (G, x0, V, the LMI basis) is computed
+    once, on first use.
+    """
 
     contacts: tuple[Contact, ...]
     wrench: np.ndarray  # f_o, the wrench the fingers apply to the object (G x = f_o)
