@@ -142,6 +142,7 @@ def test_an_interrupted_run_keeps_every_measured_row(tmp_path, monkeypatch):
 def test_an_interrupted_trajectory_pass_resumes_where_it_stopped(tmp_path, monkeypatch):
     cfg = RunConfig(out=str(tmp_path), sets=("trajectory",), algorithms=("htl",),
                     settings=("mid",), trajectory_cap_s=60.0, quick=True)
+    monkeypatch.setattr(trajectory, "REALTIME_PERIOD_S", 0.01)  # 801 steps, not 8001
     calls: list = []
     real = trajectory.check
 
@@ -156,7 +157,7 @@ def test_an_interrupted_trajectory_pass_resumes_where_it_stopped(tmp_path, monke
         run(cfg)
     kept = storage.read_table(tmp_path, TRAJECTORY)
     assert 100 < len(kept) < 150
-    monkeypatch.undo()
+    monkeypatch.setattr(trajectory, "check", real)
     run(cfg)
     df = storage.read_table(tmp_path, TRAJECTORY)
     for (rate, mode), d in df.groupby(["rate_hz", "mode"]):
@@ -165,7 +166,7 @@ def test_an_interrupted_trajectory_pass_resumes_where_it_stopped(tmp_path, monke
         warm = d["warm"].sum()
         assert warm == (len(d) - 1 if mode == "warm" else 0)  # resume included
     assert set(df["mode"]) == {"warm", "cold"} and set(df["rate_hz"].round(6)) == {
-        round(1 / 0.07, 6), 1000.0}
+        round(1 / 0.07, 6), 100.0}
     merged = kept.merge(df, on=list(TRAJECTORY.key), suffixes=("", "_after"))
     assert len(merged) == len(kept) and (merged["latency_s"] == merged["latency_s_after"]).all()
 
