@@ -12,16 +12,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from gfobench.algorithms.base import SolveResult, Status
+from gfobench.algorithms.claims import relative_balance
 from gfobench.problems.problem import GraspProblem
 from gfobench.reference import Reference
 
-BALANCE_TOL = 1e-6  # ||G x - f_o|| / max(1, ||f_o||)
+BALANCE_TOL = 1e-6  # ||G x - f_o|| / (||f_o|| + ||G||_F ||x||): relative, unit-free
 CONE_TOL = 1e-7  # non-strict solvers: lambda_min(Q(x)) >= -CONE_TOL * max(1, max x_n)
 
 
 @dataclass(frozen=True)
 class Verification:
-    balance_residual: float  # ||G x - f_o|| / max(1, ||f_o||); inf without x
+    balance_residual: float  # ||G x - f_o|| / (||f_o|| + ||G||_F ||x||); inf without x
     cone_margin: float  # lambda_min(Q(x)); -inf without x
     soc_margin: float  # smallest x_n - ||x_t||_s over the contacts
     gap: float  # phi(x') - phi*, x' = x moved onto G x = f_o; inf outside the open cone
@@ -46,7 +47,7 @@ def verify(
     """Check ``result`` against the problem and the reference optimum, by the result's own
     claims (``result.maxdet``, ``result.strict``, ``result.exact_cones``).
 
-    Returns a Verification: the balance residual ||G x - f_o|| / max(1, ||f_o||), the cone
+    Returns a Verification: the relative balance residual (``claims.relative_balance``), the cone
     margin lambda_min(Q(x)), the gap phi(x) - phi*, ``verified`` and ``status`` (the
     result's, or ``wrong`` for a claim the checks refute).
 
@@ -65,8 +66,7 @@ def verify(
         balance, cone, soc, gap = math.inf, -math.inf, -math.inf, math.inf
         checks = False
     else:
-        balance = float(np.linalg.norm(problem.G @ x - problem.wrench)) / max(
-            1.0, float(np.linalg.norm(problem.wrench)))
+        balance = relative_balance(problem, x)
         cone = problem.min_eig(x)
         soc = float(problem.soc_slack(x).min())
         # the gap of x moved onto G x = f_o: a point that violates the balance by ~1e-8 (a

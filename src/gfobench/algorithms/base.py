@@ -25,6 +25,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from gfobench.algorithms.claims import refuted
 from gfobench.errors import InvalidOption
 from gfobench.problems.problem import GraspProblem
 
@@ -296,13 +297,18 @@ class Solver(ABC):
         if x is not None and (x.shape != (problem.n,) or not np.all(np.isfinite(x))):
             return self._result(Status.FAILED, None, tol, message="non-finite or misshapen x",
                                 iterations=out.iterations, setup_s=t1 - t0, solve_s=t2 - t1)
+        status, message = Status(out.status), out.message
+        if x is not None and status in (Status.OPTIMAL, Status.FEASIBLE):
+            why = refuted(problem, x, self.strict)  # the claim, checked in the problem's scale
+            if why is not None:
+                status, message = Status.FAILED, f"claimed {status}, but {why}; {message}"
         history = [
             HistoryEntry(problem.objective(xk), el, problem.min_eig(xk)) for el, xk in out.iterates
         ]
         return self._result(
-            out.status, x, tol,
+            status, x, tol,
             y=out.y,
-            message=out.message,
+            message=message,
             iterations=out.iterations,
             objective=problem.objective(x) if x is not None else math.inf,
             own_objective=out.own_objective,

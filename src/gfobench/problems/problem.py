@@ -172,6 +172,12 @@ class GraspProblem:
                                                            strict=True)])
 
     @cached_property
+    def torsion_index(self) -> np.ndarray:
+        """Index of x_tau of every SFCE contact in x."""
+        return np.array([o + 3 for o, m in zip(self.lmi.offsets, self.models, strict=True)
+                         if m is ContactModel.SFCE], dtype=int)
+
+    @cached_property
     def frames(self) -> np.ndarray:
         """R_i per contact, (k, 3, 3)."""
         normals = np.stack([c.normal for c in self.contacts])

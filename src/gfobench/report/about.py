@@ -19,7 +19,8 @@ COLUMN_DOC = {
                   "warm-up solves are not recorded",
     "status": "the solver's status after verification; `wrong` when it claimed `optimal` "
               "(or `infeasible`) and the independent check disagrees",
-    "verified": "gfobench.verify accepted the result: balance residual <= 1e-6, strictly "
+    "verified": "gfobench.verify accepted the result: relative balance residual <= 1e-6, "
+                "strictly "
                 "inside the cones (non-strict solvers: within 1e-7), and for max-det "
                 "algorithms gap <= 10 tol + 1e-8 max(1, |phi*|); on infeasible grasps: "
                 "status `infeasible`",
@@ -35,7 +36,8 @@ COLUMN_DOC = {
     "gap": "phi(x) - phi*, phi* from gfobench.verify.reference_optimum (Clarabel at tight "
            "tolerances polished by Newton steps), computed once per problem; inf outside the "
            "open cones; NaN on infeasible grasps and for results without forces",
-    "balance_residual": "||G x - f_o|| / max(1, ||f_o||)",
+    "balance_residual": "||G x - f_o|| / (||f_o|| + ||G||_F ||x||): relative, so the units "
+                        "of the problem do not change it",
     "cone_margin": "lambda_min(Q(x)) (> 0: strictly inside every friction cone)",
     "seed": "base seed of the problem generators",
     "message": "the solver's own message",

@@ -1,0 +1,54 @@
+"""The harness's cheap check of a solver's claim, in the problem's own scale, before the
+claim leaves ``Solver.solve``: a result that says ``optimal`` (or ``feasible``) must
+balance the wrench and lie in the cones; otherwise it is downgraded to ``failed``.
+
+Both tests are relative, so units do not change the answer: the balance residual is
+||G x - f_o|| / (||f_o|| + ||G||_F ||x||) (the size of the terms summed: round-off is
+~1e-16 of it), with moments divided by the grasp's size L = max ||p_i|| (the moment rows
+of G and f_o, and the torsions x_tau), so that neither the force nor the length unit
+changes it; the cone margin is lambda_min(Q(x)) (> 0 for strict solvers, >= -CONE_RTOL
+max|x_n| for boundary solvers).  ``gfobench.verify`` applies the same measures.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from gfobench.kernels.blocks import min_eig
+from gfobench.problems.problem import GraspProblem
+
+BALANCE_RTOL = 1e-7  # a claim off balance by more than this (relative) is refused
+CONE_RTOL = 1e-7  # boundary solvers: lambda_min(Q(x)) >= -CONE_RTOL max |x_n|
+
+
+def relative_balance(problem: GraspProblem, x: np.ndarray) -> float:
+    """||G x - f_o|| / (||f_o|| + ||G||_F ||x||) in length-normalized units (moments / L);
+    0 for x = 0 and f_o = 0."""
+    G, f = problem.G, problem.wrench
+    L = float(np.max(np.linalg.norm(problem.positions, axis=1)))
+    L = L if L > 0 else 1.0
+    rows = np.array([1.0, 1.0, 1.0, 1 / L, 1 / L, 1 / L])
+    cols = np.ones(problem.n)
+    cols[problem.torsion_index] = L  # x_tau = L * (a force)
+    Gs, xs = G * rows[:, None] * cols, x / cols
+    r = float(np.linalg.norm(rows * (G @ x - f)))
+    scale = float(np.linalg.norm(rows * f)) + float(np.linalg.norm(Gs)) * float(
+        np.linalg.norm(xs))
+    return r / scale if scale > 0 else 0.0
+
+
+def refuted(problem: GraspProblem, x: np.ndarray, strict: bool) -> str | None:
+    """Why the claim that ``x`` solves ``problem`` fails, or None when it holds."""
+    bal = relative_balance(problem, x)
+    if not bal <= BALANCE_RTOL:
+        return f"relative balance residual {bal:.1e} > {BALANCE_RTOL:g}"
+    lam = min_eig(problem.lmi, x)
+    if strict and not lam > 0:
+        return f"not strictly inside the cones (lambda_min(Q(x)) = {lam:.2e})"
+    if not strict:
+        scale = float(np.max(np.abs(x[problem.normal_index]))) if x.size else 0.0
+        if not lam >= -CONE_RTOL * max(scale, math.ulp(1.0)):
+            return f"outside the cones (lambda_min(Q(x)) = {lam:.2e})"
+    return None

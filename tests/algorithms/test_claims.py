@@ -1,0 +1,88 @@
+"""The harness checks a claim in the problem's own scale before it leaves Solver.solve, and
+verify judges balance relative to the problem: units never change the answer."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import gfobench
+from gfobench.algorithms.base import RunOutput, Solver, Status
+from gfobench.algorithms.claims import relative_balance
+from gfobench.problems.contact import Contact
+from gfobench.problems.paper import experiment
+from gfobench.problems.problem import GraspProblem
+from gfobench.reference import reference_optimum
+
+
+class Liar(Solver):
+    """Claims whatever x it is told is optimal."""
+
+    name = "liar"
+    description = "test double"
+    stopping = "none"
+
+    def __init__(self, x, **options):
+        super().__init__(**options)
+        self.x = x
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline):
+        return RunOutput(Status.OPTIMAL, self.x, message="trust me")
+
+
+def _scaled(p: GraspProblem, s: float, w: float) -> GraspProblem:
+    """Lengths x s (positions, mu_torsion), wrench force x w and moment x w s."""
+    contacts = tuple(replace(c, position=s * c.position,
+                             mu_torsion=None if c.mu_torsion is None else s * c.mu_torsion)
+                     for c in p.contacts)
+    f = np.concatenate((w * p.wrench[:3], w * s * p.wrench[3:]))
+    return GraspProblem(contacts, f, p.e0, p.name)
+
+
+def test_a_false_claim_is_downgraded_with_the_reason():
+    p = experiment()
+    r = Liar(np.zeros(p.n)).solve(p)
+    assert r.status == Status.FAILED and "relative balance residual" in r.message
+    good = gfobench.solve(p, "htl")
+    r = Liar(good.x - 1e3 * good.x[p.normal_index].max() * np.eye(p.n)[2]).solve(p)
+    assert r.status == Status.FAILED
+    assert Liar(good.x).solve(p).status == Status.OPTIMAL
+
+
+def test_a_tiny_wrench_does_not_make_zero_forces_balanced():
+    p = experiment()
+    tiny = GraspProblem(p.contacts, 1e-9 * p.wrench)
+    zero = Liar(np.zeros(p.n)).solve(tiny)
+    assert zero.status == Status.FAILED
+    v = gfobench.verify(tiny, zero, reference_optimum(tiny), tol=1e-6)
+    assert not v.verified and v.balance_residual == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("s, w", [(1e-3, 1.0), (1e2, 1.0), (1.0, 1e-9), (1.0, 1e6),
+                                  (1e-3, 1e6), (10.0, 1e-6)])
+def test_relative_balance_is_unit_free(s, w):
+    p = experiment()
+    x = gfobench.solve(p, "htl").x
+    q = _scaled(p, s, w)
+    assert relative_balance(q, w * (x + 1e-3)) == pytest.approx(
+        relative_balance(p, x + 1e-3), rel=1e-9)  # no SFCE here: every x_i is a force
+
+
+def test_scale_invariance_of_the_max_det_forces_for_a_unit_change():
+    """Forces scale with the wrench unit; phi shifts by the known constant n log w."""
+    p = GraspProblem((Contact([0.05, 0, 0], [-1, 0, 0], "PCWF", 0.6),
+                      Contact([-0.05, 0, 0], [1, 0, 0], "PCWF", 0.6),
+                      Contact([0, 0.05, 0], [0, -1, 0], "SFCE", 0.5, 0.01)),
+                     [0, 0, -3.0, 0, 0, 0])
+    base = gfobench.solve(p, "liu-li", tol=1e-12)
+    for s, w in ((1e-2, 1.0), (10.0, 1.0), (1.0, 1e3)):
+        q = _scaled(p, s, w)
+        # e0 in the new units: phi's weights carry 1 / force
+        q = GraspProblem(q.contacts, q.wrench, p.weights / w, q.name)
+        r = gfobench.solve(q, "liu-li", tol=1e-12)
+        assert r.status == Status.OPTIMAL, (s, w, r.message)
+        d = np.ones(p.n)
+        d[p.torsion_index] = s  # x_tau is a moment: force x length
+        np.testing.assert_allclose(r.x, w * d * base.x, rtol=1e-6, atol=1e-9 * w)
