@@ -1,0 +1,1 @@
+"""Compiled (numba) kernels: arrays in, arrays out; the Python drivers validate and name."""
