@@ -104,10 +104,11 @@ def test_liqin_delta_is_the_6x6_schur_complement():
     B1, B2d = off.B1.toarray(), B2.toarray()
     B12, B22 = B1 @ B2d.T, B2d @ B2d.T
     Delta = B22 - B12.T @ np.linalg.solve(B1 @ B1.T, B12)
-    E, Dinv = kd.liqin_projection(off, B2).arrays[-2:]
+    E, Er, Dinv = kd.liqin_projection(off, B2).arrays[-3:]
     assert Dinv.shape == (6, 6)
     np.testing.assert_allclose(Dinv @ Delta, np.eye(6), atol=1e-10)
     np.testing.assert_allclose(E, np.linalg.solve(B1 @ B1.T, B12), atol=1e-12)
+    np.testing.assert_array_equal(Er, np.flatnonzero(np.abs(E).sum(axis=1)))
 
 
 # -- the flow ------------------------------------------------------------------------------

@@ -1,10 +1,11 @@
 """Compiled BHM: the two projections of (12) and the discretized flow in vec(Q) space.
 
-Projection data ``proj`` = (B1p, B1i, B1x, B2p, B2i, B2x, L, Bip, Bii, Bix, E, Dinv): B1, B2
-and B11^-1 as CSR triples; ``L`` the Cholesky factor of the whole B B^T (FULL, else (0, 0));
-``E`` = B11^-1 B12 and ``Dinv`` = Delta^-1 (LIQIN, else (0, 0)).  The flow is split into
-``flow_start`` and ``flow_chunk`` (iterations up to ``k_stop``) so that the Python driver can
-poll the clock between chunks; all work arrays come in from the driver, allocated once.
+Projection data ``proj`` = (B1p, B1i, B1x, B2p, B2i, B2x, L, Bip, Bii, Bix, E, Er, Dinv):
+B1, B2 and B11^-1 as CSR triples; ``L`` the Cholesky factor of the whole B B^T (FULL, else
+(0, 0)); ``E`` = B11^-1 B12, ``Er`` its nonzero rows, ``Dinv`` = Delta^-1 (LIQIN, else
+empty).  The flow is split into ``flow_start`` and ``flow_chunk`` (iterations up to
+``k_stop``) so that the Python driver can poll the clock between chunks; all work arrays come
+in from the driver, allocated once.
 Step rules: ABBmin Barzilai-Borwein with the nonmonotone Armijo search of algorithms/bhm.py
 (BB), or a fixed alpha halved only when a step would leave Q > 0 (FIXED).
 """
@@ -14,7 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from gfobench.kernels.bhm_gaps import inverse_gap, logdet_gap, newton_gap
 from gfobench.kernels.dense import (
@@ -27,6 +28,10 @@ from gfobench.kernels.dense import (
     matmul,
 )
 
+# LAPACK dpotrf as numba's own np.linalg.cholesky calls it (its helper symbol): in place,
+# without the copy and the strided zeroing of the upper triangle that cost ~40% at m ~ 1500
+_potrf = types.ExternalFunction("numba_xxpotrf", types.intc(
+    types.char, types.char, types.intp, types.CPointer(types.float64), types.intp))
 FULL, LIQIN = 0, 1
 BB, FIXED = 0, 1
 MEMORY, ARMIJO, TAU, BB_WINDOW, ROUNDING, CERTIFY_EVERY = 30, 1e-4, 0.5, 5, 1e-12, 50
@@ -50,7 +55,8 @@ def _to_columns(indptr, indices, data, row0, fill, rows, vals):
 @njit(cache=True)
 def full_factor(B1p, B1i, B1x, B2p, B2i, B2x, l):
     """L with B B^T = L L^T, B = [B1; B2]: B B^T formed densely from B's sparse columns
-    (m x m, m = l - n + rank G) and factored by LAPACK potrf, for every new grasp."""
+    (m x m, m = l - n + rank G) and factored by LAPACK potrf, for every new grasp.
+    Only the lower triangle of the result is L (the strict upper one is left as it was)."""
     m1, nb = B1p.size - 1, B2p.size - 1
     m = m1 + nb
     start = np.zeros(l + 1, np.int64)
@@ -70,47 +76,63 @@ def full_factor(B1p, B1i, B1x, B2p, B2i, B2x, l):
         for a in range(start[c], start[c + 1]):
             for b in range(start[c], a + 1):
                 M[rows[a], rows[b]] += vals[a] * vals[b]
-    return np.linalg.cholesky(M)
+    if _potrf(ord("d"), ord("U"), m, M.ctypes, m) != 0:  # F-order upper = C-order lower
+        raise np.linalg.LinAlgError("B B^T is not positive definite")
+    return M
 
 
 @njit(cache=True)
 def liqin_factor(B1p, B1i, B1x, Bip, Bii, Bix, B2p, B2i, B2x, l):
-    """Li-Qin on-line: E = B11^-1 B12 and Delta^-1, Delta = B22 - B12^T B11^-1 B12."""
+    """Li-Qin on-line: E = B11^-1 B12 (and its nonzero rows Er), Delta^-1 with
+    Delta = B22 - B12^T B11^-1 B12; sparse: only rows of B1 that meet a column of B2 count."""
     m1, nb = B1p.size - 1, B2p.size - 1
     B2T = np.zeros((l, nb))
+    touched = np.zeros(l, np.bool_)
     for i in range(nb):
         for p in range(B2p[i], B2p[i + 1]):
             B2T[B2i[p], i] += B2x[p]
-    B12 = np.zeros((m1, nb))  # B1 B2^T: B1's rows hold 1-2 entries
+            touched[B2i[p]] = True
+    B12 = np.zeros((m1, nb))  # B1 B2^T
+    nz = np.zeros(m1, np.bool_)
     for r in range(m1):
         for p in range(B1p[r], B1p[r + 1]):
-            for i in range(nb):
-                B12[r, i] += B1x[p] * B2T[B1i[p], i]
+            if touched[B1i[p]]:
+                nz[r] = True
+                for i in range(nb):
+                    B12[r, i] += B1x[p] * B2T[B1i[p], i]
     Delta = np.zeros((nb, nb))  # B22 = B2 B2^T
     for i in range(nb):
         for p in range(B2p[i], B2p[i + 1]):
             for j in range(nb):
                 Delta[i, j] += B2x[p] * B2T[B2i[p], j]
     E = np.zeros((m1, nb))
+    Er = np.empty(m1, np.int64)
+    count = 0
     for r in range(m1):
+        hit = False
         for p in range(Bip[r], Bip[r + 1]):
-            for i in range(nb):
-                E[r, i] += Bix[p] * B12[Bii[p], i]
-    for r in range(m1):
-        for i in range(nb):
-            for j in range(nb):
-                Delta[i, j] -= B12[r, i] * E[r, j]
+            if nz[Bii[p]]:
+                hit = True
+                for i in range(nb):
+                    E[r, i] += Bix[p] * B12[Bii[p], i]
+        if hit:
+            Er[count] = r
+            count += 1
+            if nz[r]:
+                for i in range(nb):
+                    for j in range(nb):
+                        Delta[i, j] -= B12[r, i] * E[r, j]
     L6, Li6, Dinv = np.empty((nb, nb)), np.empty((nb, nb)), np.empty((nb, nb))
     if not cholesky(Delta, L6):
         raise np.linalg.LinAlgError("Delta is not positive definite")
     inverse_from_cholesky(L6, Li6, Dinv)
-    return E, Dinv
+    return E, Er[:count].copy(), Dinv
 
 
 @njit(cache=True)
 def project(kind, proj, v, out, w):
     """out = P v = v - B^T (B B^T)^-1 B v; w: work of length 2 m + 6."""
-    B1p, B1i, B1x, B2p, B2i, B2x, L, Bip, Bii, Bix, E, Dinv = proj
+    B1p, B1i, B1x, B2p, B2i, B2x, L, Bip, Bii, Bix, E, Er, Dinv = proj
     m1, nb = B1p.size - 1, B2p.size - 1
     m = m1 + nb
     a, u, t = w[:m], w[m:2 * m], w[2 * m:2 * m + nb]
@@ -121,7 +143,7 @@ def project(kind, proj, v, out, w):
     else:  # u2 = Delta^-1 (B2 v - E^T B1 v), u1 = B11^-1 B1 v - E u2
         for i in range(nb):
             s = a[m1 + i]
-            for r in range(m1):
+            for r in Er:
                 s -= E[r, i] * a[r]
             t[i] = s
         for i in range(nb):
@@ -130,7 +152,7 @@ def project(kind, proj, v, out, w):
                 s += Dinv[i, j] * t[j]
             u[m1 + i] = s
         csr_matvec(Bip, Bii, Bix, a, u, 0)
-        for r in range(m1):
+        for r in Er:
             s = u[r]
             for i in range(nb):
                 s -= E[r, i] * u[m1 + i]

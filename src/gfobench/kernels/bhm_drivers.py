@@ -39,6 +39,7 @@ from gfobench.kernels import bhm as kb
 STEPS = ("bb", "fixed")
 CHUNK_S = 1e-3
 _I0, _F1, _F2 = np.zeros(1, np.int32), np.zeros(0), np.zeros((0, 0))
+_R0 = np.zeros(0, np.int64)
 
 
 def _csr(M: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -69,14 +70,14 @@ def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix) -> KernelProjection:
     """The paper's full projection: B B^T formed from the whole B and factored, for this grasp."""
     b1, b2 = _csr(B1), _csr(B2)
     L = kb.full_factor(*b1, *b2, B1.shape[1])
-    return KernelProjection(kb.FULL, (*b1, *b2, L, _I0, _I0[:0], _F1, _F2, _F2))
+    return KernelProjection(kb.FULL, (*b1, *b2, L, _I0, _I0[:0], _F1, _F2, _R0, _F2))
 
 
 def liqin_projection(off: LiQinOffline, B2: sp.csr_matrix) -> KernelProjection:
     """Li-Qin: B1 and B11^-1 off-line (``off``); on-line only E, Delta^-1 (6 x 6)."""
     b1, bi, b2 = _csr(off.B1), _csr(off.B11_inv), _csr(B2)
-    E, Dinv = kb.liqin_factor(*b1, *bi, *b2, off.B1.shape[1])
-    return KernelProjection(kb.LIQIN, (*b1, *b2, _F2, *bi, E, Dinv))
+    E, Er, Dinv = kb.liqin_factor(*b1, *bi, *b2, off.B1.shape[1])
+    return KernelProjection(kb.LIQIN, (*b1, *b2, _F2, *bi, E, Er, Dinv))
 
 
 @dataclass(frozen=True, eq=False)
