@@ -2,12 +2,14 @@
 
     python benchmarks/measure_bhm_kernels.py            # the table (markdown) on stdout
     python benchmarks/measure_bhm_kernels.py --compile  # first-call time in this process
+    python benchmarks/measure_bhm_kernels.py --deadlines  # wall time against time_limit
 
 Every timing is a timeit loop after a first (compiling) call: the median over REPEAT rounds of
 the per-call time, ``number`` calls per round from ``Timer.autorange``; BLAS on one thread (as
 the CLI and the benchmark suite).  "step" is the cost of one flow iteration, (t(K) - t(0)) / K
 with tol = -1 (no early stop) from the start point; "solve" is ``Solver.solve`` with the
-off-line part cached (on-line: initial point, B2, projection build, flow).
+off-line part cached (on-line: initial point, B2, projection build, flow); "BHM on-line" is
+the projection build plus the flow from the initial point (what BHM adds to it).
 """
 
 from __future__ import annotations
@@ -65,9 +67,9 @@ def per_call(fn) -> float:
     return statistics.median(t.repeat(REPEAT, number)) / number
 
 
-def _flow(flow, P, cert, p, st, x0, K: int):
+def _flow(flow, P, cert, p, st, x0, K: int, tol: float = -1.0):
     return flow(st.vec_Q(x0), st.wp(p.weights), P, l0=st.l0, read_x=st.read_x, Wi=None,
-                tol=-1.0, max_iter=K, deadline=Deadline(None), t_start=time.perf_counter(),
+                tol=tol, max_iter=K, deadline=Deadline(None), t_start=time.perf_counter(),
                 certify=cert)
 
 
@@ -96,6 +98,13 @@ def measure(p: GraspProblem) -> dict:
                                      st, x0)
     row["step lq old"] = step_time(old.bhm_flow, liqin_projection(off, B2), c_old, p, st, x0)
     row["step lq new"] = step_time(kd.bhm_flow, kd.liqin_projection(off, B2), c_new, p, st, x0)
+    flows = {"full old": (old.bhm_flow, lambda: old.full_projection(off.B1, B2), c_old),
+             "full new": (kd.bhm_flow, lambda: kd.full_projection(off.B1, B2), c_new),
+             "lq old": (old.bhm_flow, lambda: liqin_projection(off, B2), c_old),
+             "lq new": (kd.bhm_flow, lambda: kd.liqin_projection(off, B2), c_new)}
+    for key, (flow, build, cert) in flows.items():  # the on-line BHM part: build + flow
+        row[f"bhm {key}"] = per_call(lambda f=flow, b=build, c=cert: _flow(f, b(), c, p, st, x0,
+                                                                            5000, 1e-11))
     for key, solver in (("full old", BHM()), ("full new", BHMKernel()),
                         ("lq old", BHMLiQin()), ("lq new", BHMLiQinKernel())):
         r = solver.solve(p)
@@ -109,24 +118,34 @@ def _ms(t: float) -> str:
     return f"{t * 1e3:.3g}"
 
 
-def table(rows: list[dict]) -> str:
-    head = ("| grasp | k | n | m = l-n+6 | build full old / new | build Li-Qin old / new | "
-            "build full/LQ (new) | step full old / new | step LQ old / new | "
-            "solve full old / new (iters) | solve LQ old / new (iters) | solve full/LQ (new) |")
-    lines = [head, "|" + "---|" * 12]
+def _pair(r: dict, key: str) -> str:
+    return f"{_ms(r[key + ' old'])} / {_ms(r[key + ' new'])}"
+
+
+def table_old_new(rows: list[dict]) -> str:
+    """Old (numpy/scipy) / new (numba), ms per call."""
+    lines = ["| grasp | n | m | build full | build LQ | step full | step LQ | BHM full | BHM LQ "
+             "| solve full | solve LQ | iters |", "|" + "---|" * 12]
     for r in rows:
-        lines.append(
-            f"| {r['grasp']} | {r['k']} | {r['n']} | {r['m']} "
-            f"| {_ms(r['build full old'])} / {_ms(r['build full new'])} "
-            f"| {_ms(r['build lq old'])} / {_ms(r['build lq new'])} "
-            f"| {r['build full new'] / r['build lq new']:.0f}x "
-            f"| {_ms(r['step full old'])} / {_ms(r['step full new'])} "
-            f"| {_ms(r['step lq old'])} / {_ms(r['step lq new'])} "
-            f"| {_ms(r['solve full old'])} / {_ms(r['solve full new'])} "
-            f"({r['iters full old']}/{r['iters full new']}) "
-            f"| {_ms(r['solve lq old'])} / {_ms(r['solve lq new'])} "
-            f"({r['iters lq old']}/{r['iters lq new']}) "
-            f"| {r['solve full new'] / r['solve lq new']:.1f}x |")
+        cells = [_pair(r, f"{what} {proj}") for what in ("build", "step", "bhm", "solve")
+                 for proj in ("full", "lq")]
+        lines.append(f"| {r['grasp']} | {r['n']} | {r['m']} | " + " | ".join(cells)
+                     + f" | {r['iters lq old']}/{r['iters lq new']} |")
+    return "\n".join(lines)
+
+
+def table_full_liqin(rows: list[dict]) -> str:
+    """Full / Li-Qin, ms, and the ratio (new kernels; the old ratio in brackets)."""
+    lines = ["| grasp | k | n | m | build full / LQ | ratio | step full / LQ | ratio "
+             "| BHM on-line full / LQ | ratio | solve full / LQ | ratio |", "|" + "---|" * 12]
+    for r in rows:
+        cells = []
+        for what in ("build", "step", "bhm", "solve"):
+            f, q = r[f"{what} full new"], r[f"{what} lq new"]
+            cells += [f"{_ms(f)} / {_ms(q)}",
+                      f"{f / q:.3g}x ({r[f'{what} full old'] / r[f'{what} lq old']:.3g}x)"]
+        lines.append(f"| {r['grasp']} | {r['k']} | {r['n']} | {r['m']} | " + " | ".join(cells)
+                     + " |")
     return "\n".join(lines)
 
 
@@ -143,18 +162,49 @@ def first_calls() -> None:
     print(f"first solves (all kernel paths): {time.perf_counter() - t0:.2f} s")
 
 
+def deadlines() -> None:
+    """Wall time of Solver.solve against time_limit (tol < 0: only the clock stops the flow)."""
+    from gfobench.problems.paper import example1
+
+    cases = [("example1", example1(), BHMLiQinKernel(barrier="inverse", step="fixed")),
+             ("pcwf-10f", sphere_fingers(10, "PCWF"), BHMLiQinKernel(step="fixed")),
+             ("sfce-10f full", sphere_fingers(10, "SFCE"), BHMKernel(step="fixed"))]
+    print("| grasp | time limit ms | wall ms (max of 5) | status | 1.2 x + 5 ms holds |")
+    print("|---|---|---|---|---|")
+    for name, p, solver in cases:
+        solver.solve(p, max_iter=10)  # compile, cache the off-line part
+        for limit in (0.002, 0.005, 0.02, 0.1, 0.5):
+            walls, statuses = [], set()
+            for _ in range(5):
+                t0 = time.perf_counter()
+                r = solver.solve(p, tol=-1.0, max_iter=10**9, time_limit=limit)
+                walls.append(time.perf_counter() - t0)
+                statuses.add(r.status)
+            ok = max(walls) <= 1.2 * limit + 0.005
+            print(f"| {name} | {limit * 1e3:g} | {max(walls) * 1e3:.2f} | "
+                  f"{', '.join(sorted(statuses))} | {'yes' if ok else 'NO'} |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--compile", action="store_true")
+    ap.add_argument("--deadlines", action="store_true")
     args = ap.parse_args()
     if args.compile:
         first_calls()
+        return
+    if args.deadlines:
+        with threadpool_limits(limits=1):
+            deadlines()
         return
     with threadpool_limits(limits=1):
         rows = [measure(p) for p in grasps()]
     print(f"times in ms per call; {platform.processor() or platform.machine()}, "
           f"python {sys.version.split()[0]}, numpy {np.__version__}, 1 BLAS thread\n")
-    print(table(rows))
+    print("old / new:\n")
+    print(table_old_new(rows))
+    print("\nfull / Li-Qin:\n")
+    print(table_full_liqin(rows))
 
 
 if __name__ == "__main__":

@@ -43,7 +43,7 @@ _R0 = np.zeros(0, np.int64)
 
 
 def _csr(M: sp.csr_matrix) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    M = M if sp.isspmatrix_csr(M) else sp.csr_matrix(M)
+    M = M if getattr(M, "format", None) == "csr" else sp.csr_matrix(M)
     return (np.asarray(M.indptr, np.int32), np.asarray(M.indices, np.int32),
             np.asarray(M.data, float))
 
