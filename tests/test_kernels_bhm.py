@@ -98,6 +98,21 @@ def test_projections_annihilate_b_transpose_and_are_idempotent(generated):
             assert np.abs(P(Pv) - Pv).max() <= 1e-12 * np.abs(v).max(), p.name  # P^2 = P
 
 
+def test_full_projection_in_panels_equals_one_factorization(generated):
+    rng = np.random.default_rng(4)
+    for p in [experiment(), *[q for q in generated if q.n >= 16][:3]]:
+        off, B2 = _data(p)
+        one = kd.full_projection(off.B1, B2)
+        panels = kd.full_projection(off.B1, B2, Deadline(60.0))
+        assert panels.arrays[6].shape[0] > kd.PANEL, p.name
+        L1, L2 = np.tril(one.arrays[6]), np.tril(panels.arrays[6])
+        assert np.abs(L1 - L2).max() <= 1e-12 * np.abs(L1).max(), p.name
+        v = rng.normal(size=p.n**2)
+        assert np.abs(one(v) - panels(v)).max() <= 1e-12 * np.abs(v).max(), p.name
+    with pytest.raises(kd.DeadlinePassed):
+        kd.full_projection(off.B1, B2, Deadline(0.0))
+
+
 def test_liqin_delta_is_the_6x6_schur_complement():
     p = example1()
     off, B2 = _data(p)
@@ -208,6 +223,14 @@ def test_a_time_limit_stops_the_flow_between_chunks():
                                                           max_iter=10**9, time_limit=0.05)
     assert r.status == "time_limit", r.message
     assert len(r.history) == r.iterations + 1
+
+
+def test_a_passed_deadline_stops_the_full_projection_build():
+    solver = BHMKernel()
+    p = experiment()
+    solver.solve(p)  # the off-line part, cached
+    r = solver.solve(p, time_limit=1e-9)
+    assert r.status == "time_limit", r.message
 
 
 def test_unknown_step_and_foreign_projection_are_errors():

@@ -5,7 +5,7 @@ B1, B2 and B11^-1 as CSR triples; ``L`` the Cholesky factor of the whole B B^T (
 (0, 0)); ``E`` = B11^-1 B12, ``Er`` its nonzero rows, ``Dinv`` = Delta^-1 (LIQIN, else
 empty).  The flow is split into ``flow_start`` and ``flow_chunk`` (iterations up to
 ``k_stop``) so that the Python driver can poll the clock between chunks; all work arrays come
-in from the driver, allocated once.
+in from the driver, allocated once.  The full projection's build is in ``bhm_full``.
 Step rules: ABBmin Barzilai-Borwein with the nonmonotone Armijo search of algorithms/bhm.py
 (BB), or a fixed alpha halved only when a step would leave Q > 0 (FIXED).
 """
@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, types
+from numba import njit
 
 from gfobench.kernels.bhm_gaps import inverse_gap, logdet_gap, newton_gap
 from gfobench.kernels.dense import (
@@ -28,10 +28,6 @@ from gfobench.kernels.dense import (
     matmul,
 )
 
-# LAPACK dpotrf as numba's own np.linalg.cholesky calls it (its helper symbol): in place,
-# without the copy and the strided zeroing of the upper triangle that cost ~40% at m ~ 1500
-_potrf = types.ExternalFunction("numba_xxpotrf", types.intc(
-    types.char, types.char, types.intp, types.CPointer(types.float64), types.intp))
 FULL, LIQIN = 0, 1
 BB, FIXED = 0, 1
 MEMORY, ARMIJO, TAU, BB_WINDOW, ROUNDING, CERTIFY_EVERY = 30, 1e-4, 0.5, 5, 1e-12, 50
@@ -40,45 +36,6 @@ RUNNING, OPTIMAL_DUAL, OPTIMAL_NEWTON, STALLED, MAX_ITER, BAD_START = 0, 1, 2, 3
 # state[6] (floats) and state[7] (ints) slots
 F, ALPHA, A_LO, A_HI, GAP, A_FIXED = 0, 1, 2, 3, 4, 5
 K, NHIST, NSHORT, NREC, CHECKED, HALVINGS = 0, 1, 2, 3, 4, 5
-
-
-@njit(cache=True)
-def _to_columns(indptr, indices, data, row0, fill, rows, vals):
-    for r in range(indptr.size - 1):
-        for p in range(indptr[r], indptr[r + 1]):
-            c = indices[p]
-            rows[fill[c]] = row0 + r
-            vals[fill[c]] = data[p]
-            fill[c] += 1
-
-
-@njit(cache=True)
-def full_factor(B1p, B1i, B1x, B2p, B2i, B2x, l):
-    """L with B B^T = L L^T, B = [B1; B2]: B B^T formed densely from B's sparse columns
-    (m x m, m = l - n + rank G) and factored by LAPACK potrf, for every new grasp.
-    Only the lower triangle of the result is L (the strict upper one is left as it was)."""
-    m1, nb = B1p.size - 1, B2p.size - 1
-    m = m1 + nb
-    start = np.zeros(l + 1, np.int64)
-    for p in range(B1p[m1]):
-        start[B1i[p] + 1] += 1
-    for p in range(B2p[nb]):
-        start[B2i[p] + 1] += 1
-    for c in range(l):
-        start[c + 1] += start[c]
-    fill = start[:l].copy()
-    rows = np.empty(start[l], np.int64)
-    vals = np.empty(start[l])
-    _to_columns(B1p, B1i, B1x, 0, fill, rows, vals)  # rows ascend within a column
-    _to_columns(B2p, B2i, B2x, m1, fill, rows, vals)
-    M = np.zeros((m, m))
-    for c in range(l):  # lower triangle of sum_c b_c b_c^T
-        for a in range(start[c], start[c + 1]):
-            for b in range(start[c], a + 1):
-                M[rows[a], rows[b]] += vals[a] * vals[b]
-    if _potrf(ord("d"), ord("U"), m, M.ctypes, m) != 0:  # F-order upper = C-order lower
-        raise np.linalg.LinAlgError("B B^T is not positive definite")
-    return M
 
 
 @njit(cache=True)

@@ -34,10 +34,13 @@ from gfobench.algorithms.base import Deadline
 from gfobench.algorithms.bhm import FlowResult
 from gfobench.algorithms.bhm_liqin import LiQinOffline
 from gfobench.algorithms.bhm_structure import VecStructure
+from gfobench.errors import GfobenchError
 from gfobench.kernels import bhm as kb
+from gfobench.kernels import bhm_full as kf
 
 STEPS = ("bb", "fixed")
 CHUNK_S = 1e-3
+PANEL = 64  # columns of B B^T factored between two looks at the clock
 _I0, _F1, _F2 = np.zeros(1, np.int32), np.zeros(0), np.zeros((0, 0))
 _R0 = np.zeros(0, np.int64)
 
@@ -66,10 +69,33 @@ class KernelProjection:
         return out
 
 
-def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix) -> KernelProjection:
-    """The paper's full projection: B B^T formed from the whole B and factored, for this grasp."""
+class DeadlinePassed(GfobenchError):
+    """The deadline passed while the full projection was being factored."""
+
+
+def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix,
+                    deadline: Deadline | None = None) -> KernelProjection:
+    """The paper's full projection: B B^T formed from the whole B and factored, for this grasp.
+
+    With a finite ``deadline`` the factorization goes in panels of PANEL columns and raises
+    DeadlinePassed between two panels once it has passed; otherwise it is one dpotrf.
+    """
     b1, b2 = _csr(B1), _csr(B2)
-    L = kb.full_factor(*b1, *b2, B1.shape[1])
+    L = kf.gram(*b1, *b2, B1.shape[1])
+    m = L.shape[0]
+    if deadline is None or deadline.t_end == math.inf:
+        ok = kf.factor(L)
+    else:
+        X, Li, W, coef = np.empty((PANEL, PANEL)), np.empty((PANEL, PANEL)), \
+            np.empty((m, PANEL)), np.array([1.0, 0.0, -1.0])
+        ok, k = True, 0
+        while ok and k < m:
+            if deadline.passed():
+                raise DeadlinePassed(f"deadline passed at column {k} of {m} of B B^T")
+            ok = kf.factor_panels(L, k, min(k + PANEL, m), X, Li, W, coef)
+            k += PANEL
+    if not ok:
+        raise np.linalg.LinAlgError("B B^T is not positive definite")
     return KernelProjection(kb.FULL, (*b1, *b2, L, _I0, _I0[:0], _F1, _F2, _R0, _F2))
 
 

@@ -19,6 +19,7 @@ from gfobench.algorithms.bhm_structure import balance_matrix, balance_rows
 from gfobench.errors import GfobenchError
 from gfobench.kernels.bhm_drivers import (
     STEPS,
+    DeadlinePassed,
     KernelProjection,
     bhm_flow,
     full_projection,
@@ -40,9 +41,9 @@ class BHMKernel(BHM):
         super().__init__(barrier=barrier, Wi=Wi, step=step, **options)
         self.step = step
 
-    def projection(self, problem: GraspProblem, offline: Any,
-                   B2: sp.csr_matrix) -> KernelProjection:
-        return full_projection(self.structure_of(offline).B1, B2)
+    def projection(self, problem: GraspProblem, offline: Any, B2: sp.csr_matrix,
+                   deadline: Deadline | None = None) -> KernelProjection:
+        return full_projection(self.structure_of(offline).B1, B2, deadline)
 
     def run(self, problem: GraspProblem, offline: Any, *, start: np.ndarray | None,
             tol: float, max_iter: int, deadline: Deadline) -> RunOutput:
@@ -60,7 +61,10 @@ class BHMKernel(BHM):
             if Wi.shape != (st.l0, st.l0):
                 raise ValueError(f"Wi must be {st.l0} x {st.l0}, got {Wi.shape}")
         G, _ = balance_rows(problem)
-        project = self.projection(problem, offline, balance_matrix(st, G))  # on-line
+        try:
+            project = self.projection(problem, offline, balance_matrix(st, G), deadline)
+        except DeadlinePassed as exc:
+            return RunOutput("time_limit", message=f"{exc}; start: {init.method}")
         res = bhm_flow(st.vec_Q(init.x), st.wp(problem.weights), project, l0=st.l0,
                        read_x=st.read_x, Wi=Wi, tol=tol, max_iter=max_iter,
                        deadline=deadline, t_start=t_start,
@@ -83,6 +87,6 @@ class BHMLiQinKernel(BHMKernel):
     setup = BHMLiQin.setup
     structure_of = BHMLiQin.structure_of
 
-    def projection(self, problem: GraspProblem, offline: Any,
-                   B2: sp.csr_matrix) -> KernelProjection:
-        return liqin_projection(offline, B2)
+    def projection(self, problem: GraspProblem, offline: Any, B2: sp.csr_matrix,
+                   deadline: Deadline | None = None) -> KernelProjection:
+        return liqin_projection(offline, B2)  # microseconds: no deadline needed

@@ -31,8 +31,8 @@ def cholesky(A, L):
 
 
 @njit(cache=True)
-def inverse_from_cholesky(L, Li, Ai):
-    """Ai = A^-1 (exactly symmetric) from A = L L^T; Li receives L^-1."""
+def triangular_inverse(L, Li):
+    """Li = L^-1 for L lower triangular (only L's lower triangle is read)."""
     n = L.shape[0]
     for j in range(n):
         for i in range(j):
@@ -43,6 +43,13 @@ def inverse_from_cholesky(L, Li, Ai):
             for k in range(j, i):
                 s -= L[i, k] * Li[k, j]
             Li[i, j] = s / L[i, i]
+
+
+@njit(cache=True)
+def inverse_from_cholesky(L, Li, Ai):
+    """Ai = A^-1 (exactly symmetric) from A = L L^T; Li receives L^-1."""
+    n = L.shape[0]
+    triangular_inverse(L, Li)
     for a in range(n):  # A^-1 = L^-T L^-1
         for b in range(a, n):
             s = 0.0
