@@ -158,6 +158,7 @@ def first_calls() -> None:
     for solver in (BHMKernel(), BHMLiQinKernel(), BHMLiQinKernel(barrier="inverse"),
                    BHMLiQinKernel(barrier="inverse", step="fixed")):
         assert solver.solve(p, max_iter=100_000).status == "optimal"
+    assert BHMKernel().solve(p, time_limit=60.0).status == "optimal"  # panels, chunks
     kd.newton_gap(liqin_offline(p).structure, p.V, p.weights, None)(np.eye(p.n))
     print(f"first solves (all kernel paths): {time.perf_counter() - t0:.2f} s")
 

@@ -40,7 +40,7 @@ from gfobench.kernels import bhm_full as kf
 
 STEPS = ("bb", "fixed")
 CHUNK_S = 1e-3
-PANEL = 64  # columns of B B^T factored between two looks at the clock
+PANEL = 48  # columns of B B^T factored between two looks at the clock
 _I0, _F1, _F2 = np.zeros(1, np.int32), np.zeros(0), np.zeros((0, 0))
 _R0 = np.zeros(0, np.int64)
 

@@ -60,6 +60,8 @@ class BHMKernel(BHM):
             Wi = np.eye(st.l0) if self.Wi is None else self.Wi
             if Wi.shape != (st.l0, st.l0):
                 raise ValueError(f"Wi must be {st.l0} x {st.l0}, got {Wi.shape}")
+        if deadline.passed():
+            return RunOutput("time_limit", message=f"deadline passed; start: {init.method}")
         G, _ = balance_rows(problem)
         try:
             project = self.projection(problem, offline, balance_matrix(st, G), deadline)
