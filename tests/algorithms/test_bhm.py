@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from gfobench import algorithms
-from gfobench.algorithms.bhm import full_projection
-from gfobench.algorithms.bhm_liqin import liqin_offline, liqin_projection
+from gfobench.algorithms.bhm_flow import full_projection, liqin_projection
 from gfobench.algorithms.bhm_structure import (
     b11_inverse,
     balance_matrix,
     balance_rows,
+    liqin_offline,
     vec_structure,
 )
 from gfobench.errors import GfobenchError

@@ -16,6 +16,8 @@ _REGISTRY: dict[str, str] = {
     "gradient": "gfobench.algorithms.gradient:Gradient",
     "bhm": "gfobench.algorithms.bhm:BHM",
     "bhm-liqin": "gfobench.algorithms.bhm_liqin:BHMLiQin",
+    "bhm-paper": "gfobench.algorithms.bhm:BHMPaper",
+    "bhm-liqin-paper": "gfobench.algorithms.bhm_liqin:BHMLiQinPaper",
     "cvxpy-clarabel": "gfobench.algorithms.cvxpy_maxdet:CvxpyClarabel",
     "cvxpy-scs": "gfobench.algorithms.cvxpy_maxdet:CvxpySCS",
     "socp-clarabel": "gfobench.algorithms.socp:SocpClarabel",

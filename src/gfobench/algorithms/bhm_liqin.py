@@ -12,59 +12,15 @@ stays invertible; f_o outside range(G) gives ``infeasible``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
 import scipy.sparse as sp
 
-from gfobench.algorithms.bhm import BHM, Projection
-from gfobench.algorithms.bhm_structure import VecStructure, b11_inverse, vec_structure
+from gfobench.algorithms.base import Deadline
+from gfobench.algorithms.bhm import BHM, PAPER_OPTIONS
+from gfobench.algorithms.bhm_flow import KernelProjection, liqin_projection
+from gfobench.algorithms.bhm_structure import VecStructure, liqin_offline
 from gfobench.problems.problem import GraspProblem
-
-
-@dataclass(frozen=True, eq=False)
-class LiQinOffline:
-    """What Li-Qin computes once per list of contact models."""
-
-    structure: VecStructure
-    B1: sp.csr_matrix
-    B1T: sp.csr_matrix
-    B11_inv: sp.csr_matrix  # block diagonal, tiny blocks: sparse
-
-    @property
-    def B11(self) -> sp.csr_matrix:
-        return (self.B1 @ self.B1T).tocsr()
-
-
-def liqin_offline(problem: GraspProblem) -> LiQinOffline:
-    """B1 and B11^-1 for the problem's contact models (off-line)."""
-    st = vec_structure(problem.lmi)
-    return LiQinOffline(st, st.B1, st.B1.T.tocsr(), b11_inverse(st))
-
-
-def liqin_projection(off: LiQinOffline, B2: sp.csr_matrix) -> Projection:
-    """v -> P v by Li-Qin's block inverse; only the 6 x 6 Delta is inverted here.
-
-    B2 has 6 rows: its dense copy makes the on-line products cheaper than sparse ones.
-    """
-    B1, B1T, B11_inv = off.B1, off.B1T, off.B11_inv
-    B2d = B2.toarray()
-    B2dT = np.ascontiguousarray(B2d.T)
-    B12 = B1 @ B2dT  # (l - n) x 6, nonzero on the tie rows only
-    B22 = B2d @ B2dT
-    E = B11_inv @ B12
-    Delta = B22 - B12.T @ E
-    Delta_inv = np.linalg.inv(Delta)
-    ET = np.ascontiguousarray(E.T)
-
-    def project(v: np.ndarray) -> np.ndarray:
-        a = B1 @ v
-        u2 = Delta_inv @ (B2d @ v - ET @ a)
-        u1 = B11_inv @ a - E @ u2
-        return v - B1T @ u1 - B2dT @ u2
-
-    return project
 
 
 class BHMLiQin(BHM):
@@ -73,6 +29,7 @@ class BHMLiQin(BHM):
     variant = ("log-det barrier; flow (12), BB step with nonmonotone search (gfobench's); "
                "Li-Qin projection (B11^-1 off-line, 6 x 6 Delta on-line); start: Liu-Li "
                "initial point; stop: duality gap <= tol")
+    max_contacts = None  # the on-line part is O(contacts)
 
     def setup(self, problem: GraspProblem) -> Any:
         return self.cached_offline(problem, liqin_offline)
@@ -80,5 +37,16 @@ class BHMLiQin(BHM):
     def structure_of(self, offline: Any) -> VecStructure:
         return offline.structure
 
-    def projection(self, problem: GraspProblem, offline: Any, B2: sp.csr_matrix) -> Projection:
-        return liqin_projection(offline, B2)
+    def projection(self, problem: GraspProblem, offline: Any, B2: sp.csr_matrix,
+                   deadline: Deadline) -> KernelProjection:
+        return liqin_projection(offline, B2)  # microseconds: no deadline needed
+
+
+class BHMLiQinPaper(BHMLiQin):
+    """Li-Qin's BHM as printed: inverse barrier, fixed alpha, block-inverse projection."""
+
+    name = "bhm-liqin-paper"
+    description = "BHM with Li-Qin's block inverse as printed: inverse barrier, fixed alpha"
+    variant = ("inverse barrier Tr(Wp Q + Q^-1) (9); flow (12) with a fixed alpha from the "
+               "start point (as printed); Li-Qin projection; start: Liu-Li initial point")
+    OPTIONS = PAPER_OPTIONS

@@ -132,3 +132,23 @@ def balance_matrix(st: VecStructure, G: np.ndarray) -> sp.csr_matrix:
     indices = np.tile(st.read_index[order], rows)
     return sp.csr_matrix((data, indices, np.arange(0, rows * n + 1, n)),
                          shape=(rows, st.size))
+
+
+@dataclass(frozen=True, eq=False)
+class LiQinOffline:
+    """What Li-Qin computes once per list of contact models."""
+
+    structure: VecStructure
+    B1: sp.csr_matrix
+    B1T: sp.csr_matrix
+    B11_inv: sp.csr_matrix  # block diagonal, tiny blocks: sparse
+
+    @property
+    def B11(self) -> sp.csr_matrix:
+        return (self.B1 @ self.B1T).tocsr()
+
+
+def liqin_offline(problem: GraspProblem) -> LiQinOffline:
+    """B1 and B11^-1 for the problem's contact models (off-line)."""
+    st = vec_structure(problem.lmi)
+    return LiQinOffline(st, st.B1, st.B1.T.tocsr(), b11_inverse(st))

@@ -1,9 +1,10 @@
-"""Python drivers of the compiled BHM kernels, drop-in replacements of the numpy functions.
+"""The BHM flow (12) and its projections on the compiled kernels (gfobench.kernels.bhm).
 
-``full_projection`` and ``liqin_projection`` keep their signatures but return a
-``KernelProjection``: the arrays the flow kernel needs, still callable as v -> P v.
-``newton_gap`` returns a ``NewtonCertificate`` (callable as Qi -> gap) for ``certify``.
-``bhm_flow`` has the signature and FlowResult of algorithms.bhm.bhm_flow, plus ``step``:
+``full_projection`` forms and factors B B^T for the grasp; ``liqin_projection`` uses Li-Qin's
+off-line B1, B11^-1 and the on-line 6 x 6 Delta; both return a ``KernelProjection``, the
+arrays the flow kernel needs (callable as v -> P v).  ``newton_gap`` returns a
+``NewtonCertificate`` (callable as Qi -> gap) for ``certify``.  ``bhm_flow`` runs the flow
+from a strictly feasible vec(Q0), with ``step``:
 
 - ``"bb"``: ABBmin Barzilai-Borwein steps with the nonmonotone Armijo search (same iterates
   as the numpy flow, to round-off).
@@ -25,18 +26,28 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
 from gfobench.algorithms.base import Deadline
-from gfobench.algorithms.bhm import FlowResult
-from gfobench.algorithms.bhm_liqin import LiQinOffline
-from gfobench.algorithms.bhm_structure import VecStructure
+from gfobench.algorithms.bhm_structure import LiQinOffline, VecStructure
 from gfobench.errors import GfobenchError
 from gfobench.kernels import bhm as kb
 from gfobench.kernels import bhm_full as kf
+
+
+@dataclass
+class FlowResult:
+    status: str
+    q: np.ndarray
+    value: float
+    iterations: int
+    gap: float  # the suboptimality estimate at the end
+    message: str = ""
+    iterates: list[tuple[float, np.ndarray]] = field(default_factory=list)
+
 
 STEPS = ("bb", "fixed")
 CHUNK_S = 1e-3
