@@ -1,0 +1,192 @@
+"""Closed forms for ONE contact's LMI block (conventions.md section 2), compiled with numba.
+
+A contact is (model, mu, c): model 0 FPC (n_i = 1), 1 PCWF (3), 2 SFCE (4); c = mu / mu_t
+for SFCE (ignored otherwise).  x is the contact's x_i in the order of conventions.md
+section 1.  The block is the arrow matrix Q_i = [[a I_{s-1}, w], [w^T, a]] with a = mu x_n,
+w = (x_t1, x_t2[, c x_tau]) (FPC: Q_i = [x_n]); det Q_i = a^(s-2) (a^2 - |w|^2), eigenvalues
+a - |w|, a (s - 2 times), a + |w|.  Q-space rows are (w rows..., a row).
+
+Outputs go into caller-provided arrays (their leading n_i or s entries); nothing allocates.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+FPC, PCWF, SFCE = 0, 1, 2
+MODEL_CODE = {"FPC": FPC, "PCWF": PCWF, "SFCE": SFCE}
+
+
+@njit(cache=True)
+def size(model):
+    """n_i, also the block size s."""
+    return 1 if model == FPC else (3 if model == PCWF else 4)
+
+
+@njit(cache=True)
+def arrow(model, mu, c, x):
+    """(a, w0, w1, w2) of the block (w2 = 0 for PCWF; FPC: a = x_n, w = 0)."""
+    if model == FPC:
+        return x[0], 0.0, 0.0, 0.0
+    w2 = c * x[3] if model == SFCE else 0.0
+    return mu * x[2], x[0], x[1], w2
+
+
+@njit(cache=True)
+def logdet(model, mu, c, x):
+    """log det Q_i(x_i), or -inf outside the open cone."""
+    a, w0, w1, w2 = arrow(model, mu, c, x)
+    if model == FPC:
+        return math.log(a) if a > 0.0 else -math.inf
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if not a > nw:
+        return -math.inf
+    return (size(model) - 2) * math.log(a) + math.log(a - nw) + math.log(a + nw)
+
+
+@njit(cache=True)
+def neg_logdet_derivs(model, mu, c, x, g, H):
+    """Gradient g and Hessian H of -log det Q_i w.r.t. x_i (written into g[:n_i],
+    H[:n_i, :n_i]); returns log det Q_i, or -inf (g, H untouched) outside the open cone."""
+    a, w0, w1, w2 = arrow(model, mu, c, x)
+    if model == FPC:
+        if not a > 0.0:
+            return -math.inf
+        g[0] = -1.0 / a
+        H[0, 0] = 1.0 / (a * a)
+        return math.log(a)
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if not a > nw:
+        return -math.inf
+    s = size(model)
+    D = (a - nw) * (a + nw)
+    # derivatives in (a, w) of -log det = -(s-2) log a - log(a^2 - |w|^2)
+    fa = -(s - 2) / a - 2.0 * a / D
+    faa = (s - 2) / (a * a) + 2.0 * (a * a + nw * nw) / (D * D)
+    # x index and chain factor of a (x_n, mu) and of each w_j (x_t1, x_t2, x_tau)
+    ia = 2
+    w = (w0, w1, w2)
+    idx = (0, 1, 3)
+    fac = (1.0, 1.0, c)
+    nwr = s - 1  # number of w rows
+    g[ia] = mu * fa
+    H[ia, ia] = mu * mu * faa
+    for j in range(nwr):
+        gj = fac[j] * 2.0 * w[j] / D
+        g[idx[j]] = gj
+        haw = -4.0 * a * w[j] / (D * D) * mu * fac[j]
+        H[ia, idx[j]] = haw
+        H[idx[j], ia] = haw
+        for k in range(nwr):
+            hww = 4.0 * w[j] * w[k] / (D * D)
+            if j == k:
+                hww += 2.0 / D
+            H[idx[j], idx[k]] = fac[j] * fac[k] * hww
+    return (s - 2) * math.log(a) + math.log(a - nw) + math.log(a + nw)
+
+
+@njit(cache=True)
+def block(model, mu, c, x, Q):
+    """The dense block Q_i(x_i) into Q[:s, :s]."""
+    a, w0, w1, w2 = arrow(model, mu, c, x)
+    s = size(model)
+    w = (w0, w1, w2)
+    for i in range(s):
+        for j in range(s):
+            Q[i, j] = 0.0
+        Q[i, i] = a
+    for j in range(s - 1):
+        Q[j, s - 1] = w[j]
+        Q[s - 1, j] = w[j]
+
+
+@njit(cache=True)
+def min_eig(model, mu, c, x, v):
+    """lambda_min(Q_i) = a - |w|, and a unit eigenvector of it in Q-space into v[:s]."""
+    a, w0, w1, w2 = arrow(model, mu, c, x)
+    s = size(model)
+    if model == FPC:
+        v[0] = 1.0
+        return a
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    w = (w0, w1, w2)
+    if nw == 0.0:  # Q_i = a I: any unit vector
+        for j in range(s - 1):
+            v[j] = 0.0
+        v[s - 1] = 1.0
+        return a
+    r = 1.0 / math.sqrt(2.0)
+    for j in range(s - 1):
+        v[j] = -r * w[j] / nw
+    v[s - 1] = r
+    return a - nw
+
+
+@njit(cache=True)
+def inverse(model, mu, c, x, Qinv):
+    """Q_i^-1 into Qinv[:s, :s]; returns det Q_i (Qinv untouched when det = 0)."""
+    a, w0, w1, w2 = arrow(model, mu, c, x)
+    s = size(model)
+    if model == FPC:
+        if a != 0.0:
+            Qinv[0, 0] = 1.0 / a
+        return a
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    D = (a - nw) * (a + nw)
+    det = a ** (s - 2) * D
+    if det == 0.0:
+        return 0.0
+    w = (w0, w1, w2)
+    # [[I/a + w w^T / (a D), -w / D], [-w^T / D, a / D]]
+    for i in range(s - 1):
+        for j in range(s - 1):
+            Qinv[i, j] = w[i] * w[j] / (a * D)
+        Qinv[i, i] += 1.0 / a
+        Qinv[i, s - 1] = -w[i] / D
+        Qinv[s - 1, i] = -w[i] / D
+    Qinv[s - 1, s - 1] = a / D
+    return det
+
+
+@njit(cache=True)
+def max_step(model, mu, c, x, dx):
+    """The largest t with x + t dx in the closed cone, for x in the open cone (inf: none)."""
+    a, w0, w1, w2 = arrow(model, mu, c, x)
+    da, d0, d1, d2 = arrow(model, mu, c, dx)
+    if model == FPC:
+        return -a / da if da < 0.0 else math.inf
+    # q(t) = (a + t da)^2 - |w + t dw|^2 = A t^2 + 2 B t + C, C > 0; first positive root
+    A = da * da - (d0 * d0 + d1 * d1 + d2 * d2)
+    B = a * da - (w0 * d0 + w1 * d1 + w2 * d2)
+    C = (a - math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)) * (a + math.sqrt(w0 * w0 + w1 * w1
+                                                                       + w2 * w2))
+    disc = B * B - A * C
+    if disc < 0.0:
+        return math.inf
+    q = -(B + math.copysign(math.sqrt(disc), B))
+    t = math.inf
+    if A != 0.0 and q / A > 0.0:
+        t = q / A
+    if q != 0.0 and C / q > 0.0:
+        t = min(t, C / q)
+    return t
+
+
+@njit(cache=True)
+def dual_slack(model, mu, c, y):
+    """y_n - ||y_t||_*: >= 0 iff y_i is in the dual cone K_i* (PCWF: mu |y_t| <= y_n;
+    SFCE: sqrt(mu^2 |y_t|^2 + mu_t^2 y_tau^2) <= y_n with mu_t = mu / c; FPC: y_n >= 0)."""
+    if model == FPC:
+        return y[0]
+    r2 = y[0] * y[0] + y[1] * y[1]
+    if model == SFCE:
+        r2 += (y[3] / c) ** 2
+    return y[2] - mu * math.sqrt(r2)
+
+
+@njit(cache=True)
+def in_dual(model, mu, c, y, tol):
+    """y_i in K_i* up to ``tol``: dual_slack >= -tol (tol < 0 asks for the interior)."""
+    return dual_slack(model, mu, c, y) >= -tol

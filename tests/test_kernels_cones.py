@@ -1,0 +1,170 @@
+"""The closed-form cone kernels against numpy on the dense blocks of GraspProblem.lmi."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gfobench.algorithms.barrier import logdet_derivs
+from gfobench.kernels import cones
+from gfobench.problems.contact import Contact
+from gfobench.problems.problem import GraspProblem
+
+MODELS = ("FPC", "PCWF", "SFCE")
+
+
+def one_contact(model: str, mu: float = 0.7, mu_t: float = 0.02) -> GraspProblem:
+    c = Contact.create([0.05, 0.0, 0.01], [-1.0, 0.0, 0.0], model, mu,
+                       mu_t if model == "SFCE" else None)
+    return GraspProblem((c,), np.zeros(6))
+
+
+def args(p: GraspProblem) -> tuple[int, float, float]:
+    c = p.contacts[0]
+    return (cones.MODEL_CODE[c.model.value], c.mu,
+            c.mu / c.mu_torsion if c.mu_torsion else 0.0)
+
+
+def points(p: GraspProblem, rng: np.random.Generator, margin: float) -> np.ndarray:
+    """Points of the open cone with lambda_min(Q) = margin * a (margin -> 0: the boundary)."""
+    out = []
+    m, mu, c = args(p)
+    for _ in range(20):
+        x = rng.normal(size=p.n)
+        if m == cones.FPC:
+            x[0] = abs(x[0]) * margin + 1e-300
+        else:
+            wsc = np.ones(p.n)
+            if m == cones.SFCE:
+                wsc[3] = c
+            nw = np.linalg.norm((x * wsc)[[0, 1, 3][: p.n - 1]])
+            x[2] = nw / (mu * (1.0 - margin))  # a - |w| = margin * a
+        out.append(x)
+    return np.array(out)
+
+
+@pytest.fixture(params=MODELS)
+def contact(request):
+    return one_contact(request.param)
+
+
+@pytest.mark.parametrize("margin", [0.5, 1e-3, 1e-8])
+def test_logdet_gradient_hessian_match_numpy(contact, margin):
+    rng = np.random.default_rng(1)
+    m, mu, c = args(contact)
+    for x in points(contact, rng, margin):
+        g, H = np.full(contact.n, np.nan), np.full((contact.n, contact.n), np.nan)
+        ld = cones.neg_logdet_derivs(m, mu, c, x, g, H)
+        # log det of a block at margin m is conditioned ~ eps / m (both ways of computing it)
+        ref = np.linalg.slogdet(contact.Q(x))[1]
+        assert ld == pytest.approx(ref, rel=1e-12, abs=1e-14 / margin)
+        assert cones.logdet(m, mu, c, x) == ld
+        g_ref, H_ref, _ = logdet_derivs(contact.lmi, x)
+        np.testing.assert_allclose(g, g_ref, rtol=1e-6 if margin < 1e-6 else 1e-10,
+                                   atol=1e-12 * np.abs(g_ref).max())
+        np.testing.assert_allclose(H, H_ref, rtol=1e-5 if margin < 1e-6 else 1e-10,
+                                   atol=1e-12 * np.abs(H_ref).max())
+        np.testing.assert_array_equal(H, H.T)
+
+
+def test_logdet_is_minus_inf_outside_the_open_cone(contact):
+    m, mu, c = args(contact)
+    rng = np.random.default_rng(2)
+    for x in points(contact, rng, 1e-3):
+        x = x.copy()
+        x[0 if m == cones.FPC else 2] *= -1.0 if m == cones.FPC else 0.99
+        assert contact.min_eig(x) <= 0
+        g, H = np.zeros(contact.n), np.zeros((contact.n, contact.n))
+        assert cones.logdet(m, mu, c, x) == -math.inf
+        assert cones.neg_logdet_derivs(m, mu, c, x, g, H) == -math.inf
+        assert not g.any() and not H.any()
+        assert cones.logdet(m, mu, c, np.zeros(contact.n)) == -math.inf
+
+
+@pytest.mark.parametrize("margin", [0.5, 1e-8])
+def test_block_inverse_and_min_eig_match_numpy(contact, margin):
+    m, mu, c = args(contact)
+    s = contact.n
+    rng = np.random.default_rng(3)
+    for x in np.vstack((points(contact, rng, margin), rng.normal(size=(5, s)))):
+        Q_ref = contact.Q(x)
+        Q = np.empty((s, s))
+        cones.block(m, mu, c, x, Q)
+        np.testing.assert_array_equal(Q, Q_ref)
+        v = np.empty(s)
+        lam = cones.min_eig(m, mu, c, x, v)
+        ev = np.linalg.eigvalsh(Q_ref)
+        assert lam == pytest.approx(ev[0], abs=1e-12 * np.abs(ev).max())
+        assert np.linalg.norm(v) == pytest.approx(1.0)
+        np.testing.assert_allclose(Q_ref @ v, lam * v, atol=1e-12 * np.abs(ev).max())
+        Qi = np.empty((s, s))
+        det = cones.inverse(m, mu, c, x, Qi)
+        assert det == pytest.approx(np.linalg.det(Q_ref), rel=1e-6)
+        np.testing.assert_allclose(Qi @ Q_ref, np.eye(s), atol=1e-6 if margin < 1e-6 else 1e-10)
+
+
+def test_min_eig_of_a_multiple_of_the_identity(contact):
+    m, mu, c = args(contact)
+    x = np.zeros(contact.n)
+    x[0 if m == cones.FPC else 2] = 2.0
+    v = np.empty(contact.n)
+    assert cones.min_eig(m, mu, c, x, v) == pytest.approx(2.0 * (1 if m == cones.FPC else mu))
+    assert np.linalg.norm(v) == 1.0
+
+
+def test_max_step_lands_on_the_boundary(contact):
+    m, mu, c = args(contact)
+    rng = np.random.default_rng(4)
+    hits = 0
+    for x in points(contact, rng, 0.3):
+        for _ in range(10):
+            dx = rng.normal(size=contact.n)
+            t = cones.max_step(m, mu, c, x, dx)
+            if math.isinf(t):  # the ray stays inside: far along it still inside
+                assert contact.min_eig(x + 1e6 * dx) > 0
+                continue
+            hits += 1
+            assert t > 0
+            scale = np.abs(np.linalg.eigvalsh(contact.Q(x))).max() + t * np.abs(
+                np.linalg.eigvalsh(contact.Q(dx))).max()
+            assert abs(contact.min_eig(x + t * dx)) <= 1e-10 * scale
+            assert contact.min_eig(x + 0.999 * t * dx) > 0
+            assert contact.min_eig(x + 1.001 * t * dx) < 0
+    assert hits > 50
+    x = points(contact, rng, 0.3)[0]
+    assert math.isinf(cones.max_step(m, mu, c, x, x))  # along the ray itself
+
+
+def test_dual_cone_is_the_dual_of_the_lmi_cone(contact):
+    """y in K* (closed form) iff y.x >= 0 on K = {Q(x) >= 0}: interior duals are positive
+    on sampled cone points, exterior ones are negative on their own separating point."""
+    m, mu, c = args(contact)
+    s = contact.n
+    rng = np.random.default_rng(5)
+    X = rng.normal(size=(4000, s))
+    X = X[[contact.min_eig(x) >= 0 for x in X]]
+    X = np.vstack((X, np.vstack([points(contact, rng, 1e-9) for _ in range(20)])))
+    assert len(X) > 300
+    for _ in range(200):
+        y = rng.normal(size=s)
+        slack = cones.dual_slack(m, mu, c, y)
+        if slack >= 0:
+            assert np.all(X @ y >= -1e-12 * np.abs(X).max(axis=1) * np.abs(y).max())
+            assert cones.in_dual(m, mu, c, y, 0.0)
+        else:
+            # the cone point that y separates: x_n = 1, x_t along -mu^2 y_t (scaled onto K)
+            x = np.zeros(s)  # x_n = 1, (x_t, x_tau) = -(mu^2 y_t, mu_t^2 y_tau) / norm
+            x[0 if m == cones.FPC else 2] = 1.0
+            if m != cones.FPC:
+                mu_t = mu / c if m == cones.SFCE else 0.0
+                u = np.array([mu * y[0], mu * y[1], mu_t * y[3] if s == 4 else 0.0])
+                u /= np.linalg.norm(u)
+                x[0], x[1] = -mu * u[0], -mu * u[1]
+                if s == 4:
+                    x[3] = -mu_t * u[2]
+            assert contact.min_eig(x) >= -1e-12
+            assert x @ y == pytest.approx(slack)
+            assert not cones.in_dual(m, mu, c, y, 0.0)
+            assert cones.in_dual(m, mu, c, y, -slack + 1e-12)
