@@ -168,3 +168,57 @@ def test_dual_cone_is_the_dual_of_the_lmi_cone(contact):
             assert x @ y == pytest.approx(slack)
             assert not cones.in_dual(m, mu, c, y, 0.0)
             assert cones.in_dual(m, mu, c, y, -slack + 1e-12)
+
+
+def dual_points(contact, rng, margin):
+    """Points of the open dual cone with dual slack = margin * y_n."""
+    m, mu, c = args(contact)
+    out = []
+    for _ in range(20):
+        y = rng.normal(size=contact.n)
+        if m == cones.FPC:
+            y[0] = abs(y[0]) + margin
+        else:
+            y[2] = 0.0
+            y[2] = mu * np.sqrt(y[0] ** 2 + y[1] ** 2 + (y[3] / c) ** 2 * (m == cones.SFCE)
+                                if m == cones.SFCE else y[0] ** 2 + y[1] ** 2) / (1 - margin)
+        out.append(y)
+    return out
+
+
+@pytest.mark.parametrize("margin", [0.5, 1e-3, 1e-7])
+def test_x_of_z_inverts_the_gradient_of_log_det(contact, margin):
+    m, mu, c = args(contact)
+    s = contact.n
+    rng = np.random.default_rng(6)
+    for z in dual_points(contact, rng, margin):
+        x = np.full(s, np.nan)
+        ld = cones.x_of_z(m, mu, c, z, x)
+        assert contact.min_eig(x) > 0
+        g, H = np.empty(s), np.empty((s, s))
+        # x is as close to the primal boundary as z to the dual one: conditioned ~ eps / margin
+        assert ld == pytest.approx(cones.neg_logdet_derivs(m, mu, c, x, g, H),
+                                   abs=1e-14 / margin)
+        np.testing.assert_allclose(-g, z, rtol=1e-7, atol=1e-9 * np.abs(z).max())
+        assert z @ x == pytest.approx(s)
+    z = dual_points(contact, rng, 0.5)[0]
+    z[0 if m == cones.FPC else 2] *= -1.0
+    x = np.full(s, np.nan)
+    assert cones.x_of_z(m, mu, c, z, x) == -math.inf and np.all(np.isnan(x))
+
+
+def test_dual_max_step_lands_on_the_dual_boundary(contact):
+    m, mu, c = args(contact)
+    rng = np.random.default_rng(7)
+    hits = 0
+    for y in dual_points(contact, rng, 0.3):
+        for _ in range(10):
+            dy = rng.normal(size=contact.n)
+            t = cones.dual_max_step(m, mu, c, y, dy)
+            if math.isinf(t):
+                assert cones.dual_slack(m, mu, c, y + 1e6 * dy) >= 0
+                continue
+            hits += 1
+            assert cones.dual_slack(m, mu, c, y + 0.999 * t * dy) > 0
+            assert cones.dual_slack(m, mu, c, y + 1.001 * t * dy) < 0
+    assert hits > 50

@@ -151,17 +151,13 @@ def inverse(model, mu, c, x, Qinv):
 
 
 @njit(cache=True)
-def max_step(model, mu, c, x, dx):
-    """The largest t with x + t dx in the closed cone, for x in the open cone (inf: none)."""
-    a, w0, w1, w2 = arrow(model, mu, c, x)
-    da, d0, d1, d2 = arrow(model, mu, c, dx)
-    if model == FPC:
-        return -a / da if da < 0.0 else math.inf
-    # q(t) = (a + t da)^2 - |w + t dw|^2 = A t^2 + 2 B t + C, C > 0; first positive root
+def _arrow_step(a, w0, w1, w2, da, d0, d1, d2):
+    """The first t > 0 with a + t da = |w + t dw| (inf: none), for a > |w|."""
+    # q(t) = (a + t da)^2 - |w + t dw|^2 = A t^2 + 2 B t + C, C > 0: its first positive root
     A = da * da - (d0 * d0 + d1 * d1 + d2 * d2)
     B = a * da - (w0 * d0 + w1 * d1 + w2 * d2)
-    C = (a - math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)) * (a + math.sqrt(w0 * w0 + w1 * w1
-                                                                       + w2 * w2))
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    C = (a - nw) * (a + nw)
     disc = B * B - A * C
     if disc < 0.0:
         return math.inf
@@ -172,6 +168,64 @@ def max_step(model, mu, c, x, dx):
     if q != 0.0 and C / q > 0.0:
         t = min(t, C / q)
     return t
+
+
+@njit(cache=True)
+def max_step(model, mu, c, x, dx):
+    """The largest t with x + t dx in the closed cone, for x in the open cone (inf: none)."""
+    a, w0, w1, w2 = arrow(model, mu, c, x)
+    da, d0, d1, d2 = arrow(model, mu, c, dx)
+    if model == FPC:
+        return -a / da if da < 0.0 else math.inf
+    return _arrow_step(a, w0, w1, w2, da, d0, d1, d2)
+
+
+@njit(cache=True)
+def dual_arrow(model, mu, c, y):
+    """(a, w0, w1, w2) of the dual cone's arrow: y in K* iff a >= |w|, a = y_n,
+    w = mu (y_t1, y_t2[, y_tau / c])."""
+    if model == FPC:
+        return y[0], 0.0, 0.0, 0.0
+    w2 = mu * y[3] / c if model == SFCE else 0.0
+    return y[2], mu * y[0], mu * y[1], w2
+
+
+@njit(cache=True)
+def dual_max_step(model, mu, c, y, dy):
+    """The largest t with y + t dy in the closed dual cone, for y in its interior."""
+    a, w0, w1, w2 = dual_arrow(model, mu, c, y)
+    da, d0, d1, d2 = dual_arrow(model, mu, c, dy)
+    if model == FPC:
+        return -a / da if da < 0.0 else math.inf
+    return _arrow_step(a, w0, w1, w2, da, d0, d1, d2)
+
+
+@njit(cache=True)
+def x_of_z(model, mu, c, z, x):
+    """The x_i with grad log det Q_i(x_i) = z_i (the minimizer of z.x - log det Q_i) into
+    x[:n_i], for z_i in the open dual cone; returns log det Q_i(x_i), -inf (x untouched)
+    when z_i is not in it.  z.x = n_i there (log det is homogeneous of degree n_i)."""
+    if model == FPC:
+        if not z[0] > 0.0:
+            return -math.inf
+        x[0] = 1.0 / z[0]
+        return -math.log(z[0])
+    s = size(model)
+    zh, r0, r1, r2 = dual_arrow(model, 1.0, c, z)  # zeta = (z_t1, z_t2[, z_tau / c])
+    zh /= mu
+    rho = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    if not zh > rho:
+        return -math.inf
+    # a solves zh a = s - 1 + sqrt(1 + rho^2 a^2); D = a^2 - |w|^2, w = -zeta D / 2
+    m2 = (s - 1) * (s - 1) - 1
+    a = ((s - 1) * zh + math.sqrt(zh * zh + m2 * rho * rho)) / ((zh - rho) * (zh + rho))
+    D = 2.0 * a * a / (1.0 + math.sqrt(1.0 + rho * rho * a * a))
+    x[0] = -0.5 * D * r0
+    x[1] = -0.5 * D * r1
+    x[2] = a / mu
+    if model == SFCE:
+        x[3] = -0.5 * D * r2 / c
+    return (s - 2) * math.log(a) + math.log(D)
 
 
 @njit(cache=True)
