@@ -222,3 +222,24 @@ def test_dual_max_step_lands_on_the_dual_boundary(contact):
             assert cones.dual_slack(m, mu, c, y + 0.999 * t * dy) > 0
             assert cones.dual_slack(m, mu, c, y + 1.001 * t * dy) < 0
     assert hits > 50
+
+
+@pytest.mark.parametrize("margin", [0.5, 1e-3, 1e-8])
+def test_inverse_hessian_in_closed_form(contact, margin):
+    m, mu, c = args(contact)
+    s = contact.n
+    rng = np.random.default_rng(8)
+    for x in points(contact, rng, margin):
+        g, H, Hi = np.empty(s), np.empty((s, s)), np.full((s, s), np.nan)
+        cones.neg_logdet_derivs(m, mu, c, x, g, H)
+        assert cones.neg_logdet_hess_inv(m, mu, c, x, Hi)
+        np.testing.assert_array_equal(Hi, Hi.T)
+        for v in rng.normal(size=(5, s)):  # H (H^-1 v) = v, up to the rounding of H
+            u = Hi @ v
+            assert np.linalg.norm(H @ u - v) <= 1e-12 * np.linalg.norm(H) * np.linalg.norm(u)
+        # H^-1 of a log-homogeneous barrier maps the gradient back to -x (H x = -g)
+        np.testing.assert_allclose(Hi @ g, -x, rtol=1e-14 / margin,
+                                   atol=1e-14 / margin * np.abs(x).max())
+    x = points(contact, rng, 0.5)[0]
+    x[0 if m == cones.FPC else 2] *= -1.0
+    assert not cones.neg_logdet_hess_inv(m, mu, c, x, np.empty((s, s)))

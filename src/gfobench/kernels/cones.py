@@ -88,6 +88,44 @@ def neg_logdet_derivs(model, mu, c, x, g, H):
 
 
 @njit(cache=True)
+def neg_logdet_hess_inv(model, mu, c, x, Hinv):
+    """The inverse Hessian of -log det Q_i w.r.t. x_i into Hinv[:n_i, :n_i], in closed form
+    (no factorization, so it stays accurate near the boundary); False outside the open cone.
+
+    In u = (a, w): H = (s-2)/a^2 e_a e_a^T + H_soc with H_soc^-1 = u u^T - (gamma/2) J,
+    gamma = a^2 - |w|^2, J = diag(1, -1, ...); Sherman-Morrison adds the first term."""
+    a, w0, w1, w2 = arrow(model, mu, c, x)
+    if model == FPC:
+        if not a > 0.0:
+            return False
+        Hinv[0, 0] = a * a
+        return True
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if not a > nw:
+        return False
+    s = size(model)
+    hg = 0.5 * (a - nw) * (a + nw)  # gamma / 2
+    w = (w0, w1, w2)
+    idx = (0, 1, 3)
+    fac = (1.0, 1.0, c)  # u = T x: a = mu x_n, w_j = fac_j x_j
+    beta = (s - 2) / (a * a)
+    p0 = 0.5 * (a * a + nw * nw)  # H_soc^-1 e_a = (p0, a w)
+    den = 1.0 + beta * p0
+    Hinv[2, 2] = (p0 - beta * p0 * p0 / den) / (mu * mu)
+    for j in range(s - 1):
+        v = (a * w[j] - beta * p0 * a * w[j] / den) / (mu * fac[j])
+        Hinv[2, idx[j]] = v
+        Hinv[idx[j], 2] = v
+        for l in range(j, s - 1):
+            v = w[j] * w[l] - beta * a * a * w[j] * w[l] / den
+            if j == l:
+                v += hg
+            Hinv[idx[j], idx[l]] = v / (fac[j] * fac[l])
+            Hinv[idx[l], idx[j]] = v / (fac[j] * fac[l])
+    return True
+
+
+@njit(cache=True)
 def block(model, mu, c, x, Q):
     """The dense block Q_i(x_i) into Q[:s, :s]."""
     a, w0, w1, w2 = arrow(model, mu, c, x)
