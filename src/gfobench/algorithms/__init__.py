@@ -20,6 +20,7 @@ _REGISTRY: dict[str, str] = {
     "socp-clarabel": "gfobench.algorithms.socp:SocpClarabel",
     "qp-osqp": "gfobench.algorithms.qp:QpOSQP",
     "qp-proxsuite": "gfobench.algorithms.qp:QpProxsuite",
+    "maxdet-kkt": "gfobench.algorithms.maxdet_kkt:MaxDetKKT",
 }
 
 

@@ -43,6 +43,7 @@ class RunOutput:
     iterations: int = 0
     own_objective: float | None = None  # the algorithm's own objective, where it differs
     iterates: list[tuple[float, np.ndarray]] = field(default_factory=list)  # (elapsed, x_k)
+    certificate: np.ndarray | None = None  # w: G^T w in K*, w.f_o < 0 (status infeasible)
 
 
 @dataclass
@@ -60,6 +61,7 @@ class SolveResult:
     history: list[HistoryEntry] = field(default_factory=list)
     setup_s: float = 0.0  # off-line part (0 when reused from the cache)
     solve_s: float = 0.0  # on-line part
+    certificate: np.ndarray | None = None  # w: G^T w in K*, w.f_o < 0 (status infeasible)
 
     @property
     def time_s(self) -> float:
@@ -175,4 +177,5 @@ class Solver(ABC):
             history=history,
             setup_s=t1 - t0,
             solve_s=t2 - t1,
+            certificate=out.certificate,
         )

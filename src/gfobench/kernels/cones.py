@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 FPC, PCWF, SFCE = 0, 1, 2
@@ -88,28 +89,17 @@ def neg_logdet_derivs(model, mu, c, x, g, H):
 
 
 @njit(cache=True)
-def neg_logdet_hess_inv(model, mu, c, x, Hinv):
-    """The inverse Hessian of -log det Q_i w.r.t. x_i into Hinv[:n_i, :n_i], in closed form
-    (no factorization, so it stays accurate near the boundary); False outside the open cone.
+def _hess_inv(model, mu, c, a, w0, w1, w2, hg, Hinv):
+    """Hinv = H^-1 from the arrow (a, w) and gamma / 2 = (a^2 - |w|^2) / 2.
 
     In u = (a, w): H = (s-2)/a^2 e_a e_a^T + H_soc with H_soc^-1 = u u^T - (gamma/2) J,
-    gamma = a^2 - |w|^2, J = diag(1, -1, ...); Sherman-Morrison adds the first term."""
-    a, w0, w1, w2 = arrow(model, mu, c, x)
-    if model == FPC:
-        if not a > 0.0:
-            return False
-        Hinv[0, 0] = a * a
-        return True
-    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-    if not a > nw:
-        return False
+    J = diag(1, -1, ...); Sherman-Morrison adds the first term; then u = T x (diagonal)."""
     s = size(model)
-    hg = 0.5 * (a - nw) * (a + nw)  # gamma / 2
     w = (w0, w1, w2)
     idx = (0, 1, 3)
-    fac = (1.0, 1.0, c)  # u = T x: a = mu x_n, w_j = fac_j x_j
+    fac = (1.0, 1.0, c)  # a = mu x_n, w_j = fac_j x_j
     beta = (s - 2) / (a * a)
-    p0 = 0.5 * (a * a + nw * nw)  # H_soc^-1 e_a = (p0, a w)
+    p0 = 0.5 * (a * a + w0 * w0 + w1 * w1 + w2 * w2)  # H_soc^-1 e_a = (p0, a w)
     den = 1.0 + beta * p0
     Hinv[2, 2] = (p0 - beta * p0 * p0 / den) / (mu * mu)
     for j in range(s - 1):
@@ -122,6 +112,22 @@ def neg_logdet_hess_inv(model, mu, c, x, Hinv):
                 v += hg
             Hinv[idx[j], idx[l]] = v / (fac[j] * fac[l])
             Hinv[idx[l], idx[j]] = v / (fac[j] * fac[l])
+
+
+@njit(cache=True)
+def neg_logdet_hess_inv(model, mu, c, x, Hinv):
+    """The inverse Hessian of -log det Q_i w.r.t. x_i into Hinv[:n_i, :n_i], in closed form
+    (no factorization); False outside the open cone."""
+    a, w0, w1, w2 = arrow(model, mu, c, x)
+    if model == FPC:
+        if not a > 0.0:
+            return False
+        Hinv[0, 0] = a * a
+        return True
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if not a > nw:
+        return False
+    _hess_inv(model, mu, c, a, w0, w1, w2, 0.5 * (a - nw) * (a + nw), Hinv)
     return True
 
 
@@ -239,14 +245,15 @@ def dual_max_step(model, mu, c, y, dy):
 
 
 @njit(cache=True)
-def x_of_z(model, mu, c, z, x):
-    """The x_i with grad log det Q_i(x_i) = z_i (the minimizer of z.x - log det Q_i) into
-    x[:n_i], for z_i in the open dual cone; returns log det Q_i(x_i), -inf (x untouched)
-    when z_i is not in it.  z.x = n_i there (log det is homogeneous of degree n_i)."""
+def x_of_z_hess_inv(model, mu, c, z, x, Hinv):
+    """x_of_z, and the inverse Hessian of -log det Q_i at x_i into Hinv[:n_i, :n_i]
+    (from z, which stays accurate where x_i is numerically on the boundary)."""
     if model == FPC:
         if not z[0] > 0.0:
             return -math.inf
         x[0] = 1.0 / z[0]
+        if Hinv.shape[0] > 0:
+            Hinv[0, 0] = x[0] * x[0]
         return -math.log(z[0])
     s = size(model)
     zh, r0, r1, r2 = dual_arrow(model, 1.0, c, z)  # zeta = (z_t1, z_t2[, z_tau / c])
@@ -263,7 +270,17 @@ def x_of_z(model, mu, c, z, x):
     x[2] = a / mu
     if model == SFCE:
         x[3] = -0.5 * D * r2 / c
+    if Hinv.shape[0] > 0:
+        _hess_inv(model, mu, c, a, -0.5 * D * r0, -0.5 * D * r1, -0.5 * D * r2, 0.5 * D, Hinv)
     return (s - 2) * math.log(a) + math.log(D)
+
+
+@njit(cache=True)
+def x_of_z(model, mu, c, z, x):
+    """The x_i with grad log det Q_i(x_i) = z_i (the minimizer of z.x - log det Q_i) into
+    x[:n_i], for z_i in the open dual cone; returns log det Q_i(x_i), -inf (x untouched)
+    when z_i is not in it.  z.x = n_i there (log det is homogeneous of degree n_i)."""
+    return x_of_z_hess_inv(model, mu, c, z, x, np.empty((0, 0)))
 
 
 @njit(cache=True)

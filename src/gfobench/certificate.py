@@ -1,0 +1,56 @@
+"""Independent check of an infeasibility certificate (numpy only).
+
+w (a wrench-space vector) certifies that no x in the closed friction cones K balances f_o
+when G^T w is in the dual cone K* (per contact) and w.f_o < 0: every x in K has
+(G^T w).x >= 0, so w.(G x) = w.f_o < 0 is impossible.  Dual cones (conventions.md
+section 2): FPC y_n >= 0; PCWF mu |y_t| <= y_n; SFCE sqrt(mu^2 |y_t|^2 + mu_t^2 y_tau^2) <= y_n.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from gfobench.problems.contact import ContactModel
+from gfobench.problems.problem import GraspProblem
+
+RTOL = 1e-9
+ROUND = 64 * np.finfo(float).eps  # rounding of G^T w: entries of G that are 0 up to rounding
+
+
+def _dual_norm(v: np.ndarray, model: ContactModel, mu: float, mu_t: float) -> float:
+    """||v_t||_*: 0 (FPC), mu |v_t| (PCWF), sqrt(mu^2 |v_t|^2 + mu_t^2 v_tau^2) (SFCE)."""
+    if model is ContactModel.FPC:
+        return 0.0
+    t2 = mu * mu * (v[0] ** 2 + v[1] ** 2)
+    if model is ContactModel.SFCE:
+        t2 += (mu_t * v[3]) ** 2
+    return float(np.sqrt(t2))
+
+
+def dual_slacks(problem: GraspProblem, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per contact y_n - ||y_t||_* for y = G_i^T w, and its scale (the same dual norm of
+    |G_i|^T |w|, plus its normal part): slack >= -rtol * scale is "in K* up to rtol"."""
+    w = np.asarray(w, float)
+    y, a = problem.G.T @ w, np.abs(problem.G.T) @ np.abs(w)
+    slack, scale = np.empty(problem.k), np.empty(problem.k)
+    for i, (m, o) in enumerate(zip(problem.models, problem.lmi.offsets, strict=True)):
+        yi, ai = y[o : o + m.size], a[o : o + m.size]
+        s = m.normal_slot
+        slack[i] = yi[s] - _dual_norm(yi, m, problem.mu[i], problem.mu_t[i])
+        scale[i] = ai[s] + _dual_norm(ai, m, problem.mu[i], problem.mu_t[i])
+    return slack, scale
+
+
+def check_certificate(problem: GraspProblem, w: np.ndarray, rtol: float = RTOL) -> bool:
+    """True when w proves that G x = f_o has no solution x in the (closed) cones: G^T w in
+    K* per contact up to rtol (relative to |G_i|^T |w|) and w.f_o < -rtol |w| |f_o|."""
+    w = np.asarray(w, dtype=float)
+    if w.shape != (6,) or not np.all(np.isfinite(w)):
+        return False
+    f_o = problem.wrench
+    if not float(w @ f_o) < -rtol * float(np.linalg.norm(w) * np.linalg.norm(f_o)):
+        return False
+    slack, scale = dual_slacks(problem, w)
+    # where G_i^T w vanishes (e.g. a torque against frictionless contacts), its rounding
+    floor = ROUND * np.linalg.norm(problem.G, axis=0).max() * np.linalg.norm(w)
+    return bool(np.all(slack >= -(rtol * scale + floor)))

@@ -1,0 +1,188 @@
+"""Infeasibility certificates (Farkas): w with A^T w in the dual cones K* and beta.w < 0.
+
+For x in K, (A^T w).x >= 0, so A x = beta has no solution in K.  ``violation`` measures a
+candidate; ``search`` is the short auxiliary computation that turns a near-certificate
+(the diverging dual iterate of the max-det Newton) into one: a barrier method on
+min s  s.t.  A^T w + s N in K*,  beta.w = -1  (N: 1 on every x_n, inside every K_i*),
+stopped as soon as s <= 0 (then A^T w is in K*) or the candidate passes ``violation``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from gfobench.kernels import cones
+from gfobench.kernels.dense import chol_reg, chol_solve
+
+MAX_STEPS = 60  # Newton steps of the search, over all barrier stages
+BETA_RTOL = 1e-10  # a certificate needs beta.w < -BETA_RTOL |beta|.|w|
+
+
+@njit(cache=True)
+def violation(A, beta, model, mu, c, off, w, y, a):
+    """How far w is from a certificate: max_i -slack_i(A^T w) / scale_i, scale_i the dual
+    norm of |A_i|^T |w| (unit-free); inf unless beta.w < -BETA_RTOL |beta|.|w|.  w is a
+    certificate up to tol when this is <= tol.  y, a: n-vectors of scratch."""
+    r, n = A.shape
+    bw, bs = 0.0, 0.0
+    for j in range(r):
+        bw += beta[j] * w[j]
+        bs += abs(beta[j] * w[j])
+    if not bw < -BETA_RTOL * bs:
+        return math.inf
+    worst = -math.inf
+    for q in range(n):
+        s, t = 0.0, 0.0
+        for j in range(r):
+            s += A[j, q] * w[j]
+            t += abs(A[j, q] * w[j])
+        y[q], a[q] = s, t
+    for i in range(model.shape[0]):
+        o, o1 = off[i], off[i + 1]
+        an = a[o] if model[i] == cones.FPC else a[o + 2]
+        scale = 2.0 * an - cones.dual_slack(model[i], mu[i], c[i], a[o:o1])
+        if scale > 0.0:
+            worst = max(worst, -cones.dual_slack(model[i], mu[i], c[i], y[o:o1]) / scale)
+    return worst
+
+
+@njit(cache=True)
+def _dual_barrier(model, mu, c, off, y, g, H):
+    """-sum_i log det of the dual arrow at y (inf outside), gradient g, Hessian blocks H
+    (k x 4 x 4): the primal kernel on y' = D y with mu' = 1, c' = 1 / c."""
+    f = 0.0
+    yp = np.empty(4)
+    for i in range(model.shape[0]):
+        o, o1 = off[i], off[i + 1]
+        ni = o1 - o
+        d = np.ones(4)
+        if model[i] != cones.FPC:
+            d[0] = d[1] = d[3] = mu[i]
+        for q in range(ni):
+            yp[q] = d[q] * y[o + q]
+        cp = 1.0 / c[i] if model[i] == cones.SFCE else 0.0
+        ld = cones.neg_logdet_derivs(model[i], 1.0, cp, yp[:ni], g[o:o1], H[i])
+        if ld == -math.inf:
+            return math.inf
+        f -= ld
+        for q in range(ni):
+            g[o + q] *= d[q]
+            for p in range(ni):
+                H[i, q, p] *= d[q] * d[p]
+    return f
+
+
+@njit(cache=True)
+def search(A, beta, model, mu, c, off, w, tol):
+    """Look for a certificate from w (beta.w < 0 needed); True with it in w (unit norm)."""
+    r, n = A.shape
+    k = model.shape[0]
+    y, a, g, gt, dy = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    H, Ht = np.zeros((k, 4, 4)), np.zeros((k, 4, 4))
+    M, M0 = np.zeros((r + 1, r + 1)), np.zeros((r + 1, r + 1))
+    grad, u1, u2, d, cvec = (np.zeros(r + 1), np.zeros(r + 1), np.zeros(r + 1),
+                             np.zeros(r + 1), np.zeros(r + 1))
+    v = np.zeros(r + 1)  # (w, s)
+    bw = 0.0
+    for j in range(r):
+        bw += beta[j] * w[j]
+    if not bw < 0.0:
+        return False
+    for j in range(r):
+        v[j] = -w[j] / bw  # beta.w = -1
+        cvec[j] = beta[j]
+    for q in range(n):  # s0: just inside, slack_i(A^T w + s N) = slack_i(A^T w) + s
+        s = 0.0
+        for j in range(r):
+            s += A[j, q] * v[j]
+        y[q] = s
+    smin, ys = math.inf, 0.0
+    for i in range(k):
+        o, o1 = off[i], off[i + 1]
+        smin = min(smin, cones.dual_slack(model[i], mu[i], c[i], y[o:o1]))
+        for q in range(o, o1):
+            ys += abs(y[q])
+    v[r] = max(0.0, -smin) + 1e-3 * ys + 1e-300
+    tb = n / v[r]  # barrier weight: duality gap n / tb ~ s0
+    f = math.inf
+    for _ in range(MAX_STEPS):
+        for q in range(n):  # y = A^T w + s N
+            s = 0.0
+            for j in range(r):
+                s += A[j, q] * v[j]
+            y[q] = s
+        for i in range(k):
+            y[off[i] + (0 if model[i] == cones.FPC else 2)] += v[r]
+        for j in range(r):
+            u1[j] = v[j]
+        if v[r] <= 0.0 or violation(A, beta, model, mu, c, off, u1[:r], g, a) <= tol:
+            nrm = 0.0
+            for j in range(r):
+                nrm += v[j] * v[j]
+            for j in range(r):
+                w[j] = v[j] / math.sqrt(nrm)
+            return True
+        f = tb * v[r] + _dual_barrier(model, mu, c, off, y, g, H)
+        # gradient and Hessian in (w, s): B = [A; N^T], grad = (A g, tb + N.g), M = B H B^T
+        for p in range(r + 1):
+            grad[p] = tb if p == r else 0.0
+            for l in range(r + 1):
+                M[p, l] = 0.0
+        for i in range(k):
+            o, o1 = off[i], off[i + 1]
+            ni = o1 - o
+            jn = 0 if model[i] == cones.FPC else 2
+            for q in range(ni):
+                for p in range(r + 1):
+                    bq = (1.0 if q == jn else 0.0) if p == r else A[p, o + q]
+                    grad[p] += bq * g[o + q]
+                    for l in range(p, r + 1):
+                        for qq in range(ni):
+                            bl = (1.0 if qq == jn else 0.0) if l == r else A[l, o + qq]
+                            M[p, l] += bq * H[i, q, qq] * bl
+        for p in range(r + 1):
+            for l in range(p):
+                M[p, l] = M[l, p]
+        if chol_reg(M, M0, r + 1, 1e-4) < 0.0:  # singular where N is in range(A^T)
+            return False
+        chol_solve(M, r + 1, grad, u1)
+        chol_solve(M, r + 1, cvec, u2)
+        c1, c2 = 0.0, 0.0
+        for p in range(r + 1):
+            c1 += cvec[p] * u1[p]
+            c2 += cvec[p] * u2[p]
+        lam2 = 0.0
+        for p in range(r + 1):
+            d[p] = -u1[p] + (c1 / c2) * u2[p]
+            lam2 -= grad[p] * d[p]
+        if lam2 / 2.0 < 1e-3:  # centred: s* >= s - n / tb, else the next barrier stage
+            if v[r] - n / tb > 0.0:
+                return False  # no certificate: A x = beta has a solution inside the cones
+            tb *= 8.0
+            continue
+        for q in range(n):
+            s = 0.0
+            for j in range(r):
+                s += A[j, q] * d[j]
+            dy[q] = s
+        tmax = math.inf
+        for i in range(k):
+            o, o1 = off[i], off[i + 1]
+            dy[o + (0 if model[i] == cones.FPC else 2)] += d[r]
+            tmax = min(tmax, cones.dual_max_step(model[i], mu[i], c[i], y[o:o1], dy[o:o1]))
+        t = 1.0 if tmax > 1.0 else 0.99 * tmax
+        while t > 1e-12:
+            for q in range(n):
+                a[q] = y[q] + t * dy[q]
+            ft = tb * (v[r] + t * d[r]) + _dual_barrier(model, mu, c, off, a, gt, Ht)
+            if ft <= f - 0.01 * t * lam2:
+                break
+            t *= 0.5
+        if not t > 1e-12:
+            return False
+        for p in range(r + 1):
+            v[p] += t * d[p]
+    return False

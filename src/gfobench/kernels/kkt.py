@@ -1,0 +1,278 @@
+"""Newton on the max-det KKT system, min phi(x) = e0^T x - log det Q(x) s.t. G x = b.
+
+The Hessian H of -log det Q is block diagonal (one n_i x n_i block per contact), so a KKT
+step eliminates H contact by contact and solves the r x r Schur complement S = A H^-1 A^T
+(A: r <= 6 independent combinations of the rows of G, from one pivoted QR): O(contacts).
+
+Infeasible start: x is never balanced before the last step.  Every iterate is the exact
+minimizer x(nu) of the Lagrangian phi(x) + nu^T (A x - beta), i.e. grad log det Q(x) =
+z = e0 + A^T nu, in closed form per contact (cones.x_of_z), so x is strictly inside the
+cones and the dual residual is zero; the KKT step in nu is the Newton step of the dual
+function g(nu) = -nu^T beta + n - log det Q(x(nu)) (gradient A x - beta, Hessian -S), and
+the line search is on g.  The last step is the primal KKT step, which balances x.  No
+phase I: nu = 0 is dual feasible when e0 is in the open dual cone (e.g. the default e0).
+When G x = b has no solution in the cones, g is unbounded along a ray w (A^T w in K*,
+w.beta < 0): the Newton direction and nu / |nu| are checked as certificates every step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from gfobench.kernels import cones, farkas
+from gfobench.kernels.dense import chol, chol_reg, chol_solve, range_basis
+
+ALPHA, BETA = 0.01, 0.5  # backtracking (Boyd & Vandenberghe, Alg. 9.2)
+RANK_RTOL = 1e-10  # pivoted-QR diagonal below this (relative) means a dependent row of G
+CERT_RTOL = 1e-10  # certificate: dual-cone slack relative to its scale (farkas.violation)
+EPS_P = 1e-10  # optimal: |A x - beta| <= EPS_P (|beta| + |x|) (scaled units)
+T_MIN = 1e-12  # shortest step before the line search is said to stall
+FULL = 0.04  # lambda^2 below this: the full step, untested (quadratic phase)
+AUX_TRIGGER = 1e-4  # nu / |nu| this close to a certificate: run farkas.search once
+
+# info[] slots and status codes
+I_STATUS, I_ITER, I_DEC, I_RES, I_RANK, I_WARM = range(6)
+INFO_SIZE = 6
+OPTIMAL, INFEASIBLE_RANGE, INFEASIBLE_CONE, MAX_ITER, STALLED, NOT_PD, E0_OUTSIDE = range(7)
+
+
+@njit(cache=True)
+def center(model, mu, c, off, e0, A, nu, z, x, Hb):
+    """z = e0 + A^T nu, x = x(nu) and the blocks H_i^-1 at x into Hb (cones.x_of_z_hess_inv
+    per contact); returns log det Q(x), -inf when z is outside the open dual cone."""
+    r, n = A.shape
+    for q in range(n):
+        s = e0[q]
+        for j in range(r):
+            s += A[j, q] * nu[j]
+        z[q] = s
+    ld = 0.0
+    for i in range(model.shape[0]):
+        o, o1 = off[i], off[i + 1]
+        li = cones.x_of_z_hess_inv(model[i], mu[i], c[i], z[o:o1], x[o:o1], Hb[i])
+        if li == -math.inf:
+            return -math.inf
+        ld += li
+    return ld
+
+
+@njit(cache=True)
+def dual_value(beta, nu, n, ld):
+    """g(nu) = -nu^T beta + n - log det Q(x(nu))."""
+    s = n - ld
+    for j in range(beta.shape[0]):
+        s -= nu[j] * beta[j]
+    return s
+
+
+@njit(cache=True)
+def unit_violation(A, beta, model, mu, c, off, v, col, y, a):
+    """farkas.violation of v / |v| (written into col[:r]); inf for v = 0."""
+    r = A.shape[0]
+    nrm = 0.0
+    for j in range(r):
+        nrm += v[j] * v[j]
+    if not nrm > 0.0:
+        return math.inf
+    for j in range(r):
+        col[j] = v[j] / math.sqrt(nrm)
+    return farkas.violation(A, beta, model, mu, c, off, col[:r], y, a)
+
+
+@njit(cache=True)
+def warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb):
+    """nu with A^T nu closest to grad log det Q(x) - e0 (least squares); False when x is
+    not strictly inside the cones or e0 + A^T nu is not strictly inside the dual cones."""
+    r, n = A.shape
+    for i in range(model.shape[0]):
+        o, o1 = off[i], off[i + 1]
+        if cones.neg_logdet_derivs(model[i], mu[i], c[i], x[o:o1], g[o:o1], Hs) == -math.inf:
+            return False
+    M = np.zeros((r, r))
+    for j in range(r):
+        s = 0.0
+        for q in range(n):
+            s -= A[j, q] * (g[q] + e0[q])
+        nu[j] = s
+        for l in range(r):
+            t = 0.0
+            for q in range(n):
+                t += A[j, q] * A[l, q]
+            M[j, l] = t
+    if not chol(M, r):
+        return False
+    chol_solve(M, r, nu, nu)
+    return center(model, mu, c, off, e0, A, nu, z, g, Hb) > -math.inf
+
+
+@njit(cache=True)
+def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, X_rec, nu_out, w_out, info):
+    """min e0^T x - log det Q(x) s.t. G x = b.  x: a warm start on entry (used if strictly
+    inside the cones and its multipliers are dual feasible), the result on exit.
+    nu_out: multipliers (e0 - grad log det Q + G^T nu = 0); w_out: the certificate
+    (G^T w in K*, w.b < 0) when infeasible; info: the I_* slots.  X_rec (m x n, m may be 0)
+    receives the first m iterates."""
+    k, n = model.shape[0], x.shape[0]
+    U = np.empty((6, 6))
+    r = range_basis(G, U, RANK_RTOL)
+    info[I_RANK] = r
+    A = np.zeros((r, n))
+    beta = np.zeros(r)
+    for j in range(r):
+        for i in range(6):
+            beta[j] += U[i, j] * b[i]
+            for q in range(n):
+                A[j, q] += U[i, j] * G[i, q]
+    nb, nperp = 0.0, 0.0
+    for i in range(6):
+        p = b[i]
+        for j in range(r):
+            p -= U[i, j] * beta[j]
+        w_out[i] = -p  # b's part outside range(G), negated: G^T w = 0, w.b < 0
+        nb += b[i] * b[i]
+        nperp += p * p
+    nu_out[:] = 0.0
+    info[I_ITER] = 0
+    if nperp > (1e2 * CERT_RTOL) ** 2 * nb:
+        info[I_STATUS] = INFEASIBLE_RANGE
+        return
+    w_out[:] = 0.0
+    # work arrays, once per call
+    z, dz, g, y, a = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    xt, zt = np.zeros(n), np.zeros(n)
+    Hb, Ht = np.zeros((k, 4, 4)), np.zeros((k, 4, 4))  # H_i^-1 at x and at the trial x
+    Hs = np.zeros((4, 4))
+    Z = np.zeros((n, r))
+    S, S0 = np.zeros((r, r)), np.zeros((r, r))
+    rp, nu, dn, nt, col = np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(6)
+    info[I_WARM] = 1.0 if warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb) else 0.0
+    if not info[I_WARM]:
+        nu[:] = 0.0
+    ld = center(model, mu, c, off, e0, A, nu, z, x, Hb)
+    if ld == -math.inf:
+        info[I_STATUS] = E0_OUTSIDE
+        return
+    gv = dual_value(beta, nu, n, ld)
+    status, it, lam2, rpn, searched = MAX_ITER, 0, math.inf, math.inf, False
+    while True:
+        if it < X_rec.shape[0]:
+            X_rec[it, :] = x
+        if it > 0:  # nu / |nu|, before x(nu) degenerates; near a ray: the auxiliary search
+            v = unit_violation(A, beta, model, mu, c, off, nu, col, y, a)
+            if v <= CERT_RTOL:
+                status = INFEASIBLE_CONE
+                break
+            if v < AUX_TRIGGER and not searched:
+                searched = True
+                if farkas.search(A, beta, model, mu, c, off, col[:r], CERT_RTOL):
+                    status = INFEASIBLE_CONE
+                    break
+        for i in range(k):  # Z_i = H_i^-1 A_i^T
+            o, o1 = off[i], off[i + 1]
+            for q in range(o, o1):
+                for j in range(r):
+                    s = 0.0
+                    for l in range(o, o1):
+                        s += Hb[i, q - o, l - o] * A[j, l]
+                    Z[q, j] = s
+        rpn, xn = 0.0, 0.0
+        for j in range(r):  # rp = A x - beta (the dual gradient), S = A Z
+            s = -beta[j]
+            for q in range(n):
+                s += A[j, q] * x[q]
+            rp[j] = s
+            rpn += s * s
+            for l in range(r):
+                t = 0.0
+                for q in range(n):
+                    t += A[j, q] * Z[q, l]
+                S[j, l] = t
+        for q in range(n):
+            xn += x[q] * x[q]
+        rpn = math.sqrt(rpn)
+        if chol_reg(S, S0, r, 1e-6) < 0.0:  # regularized where x(nu) degenerates
+            status = NOT_PD
+            break
+        chol_solve(S, r, rp, dn)
+        lam2 = 0.0
+        for j in range(r):
+            lam2 += rp[j] * dn[j]
+        if not lam2 >= 0.0:
+            status = NOT_PD
+            break
+        if unit_violation(A, beta, model, mu, c, off, dn, col, y, a) <= CERT_RTOL:
+            status = INFEASIBLE_CONE  # the Newton direction
+            break
+        if lam2 / 2.0 <= tol:  # the primal KKT step x - H^-1 A^T dn balances x
+            for q in range(n):
+                s = x[q]
+                for j in range(r):
+                    s -= Z[q, j] * dn[j]
+                xt[q] = s
+            inside = True
+            for i in range(k):
+                o, o1 = off[i], off[i + 1]
+                inside = inside and cones.logdet(model[i], mu[i], c[i], xt[o:o1]) > -math.inf
+            if inside:
+                x[:] = xt
+                rpn = 0.0
+                for j in range(r):
+                    s = -beta[j]
+                    for q in range(n):
+                        s += A[j, q] * x[q]
+                    rpn += s * s
+                    nu[j] += dn[j]
+                rpn = math.sqrt(rpn)
+            ok = rpn <= EPS_P * (math.sqrt(nb) + math.sqrt(xn))
+            status = OPTIMAL if ok else STALLED
+            break
+        if it == max_iter:
+            break
+        tmax = math.inf  # line search on g, inside the open dual cones
+        for q in range(n):
+            s = 0.0
+            for j in range(r):
+                s += A[j, q] * dn[j]
+            dz[q] = s
+        for i in range(k):
+            o, o1 = off[i], off[i + 1]
+            tmax = min(tmax, cones.dual_max_step(model[i], mu[i], c[i], z[o:o1], dz[o:o1]))
+        t = 1.0 if tmax > 1.0 else 0.99 * tmax
+        while t >= T_MIN:
+            for j in range(r):
+                nt[j] = nu[j] + t * dn[j]
+            lt = center(model, mu, c, off, e0, A, nt, zt, xt, Ht)
+            if lt > -math.inf:
+                gt = dual_value(beta, nt, n, lt)
+                if (t == 1.0 and lam2 < FULL) or gt >= gv + ALPHA * t * lam2:
+                    break
+            t *= BETA
+        if t < T_MIN:
+            status = STALLED
+            break
+        nu[:] = nt
+        x[:] = xt
+        z[:] = zt
+        Hb[:] = Ht
+        gv = gt
+        it += 1
+    if status in (MAX_ITER, STALLED, NOT_PD):  # last chance: the search from nu / |nu|
+        if unit_violation(A, beta, model, mu, c, off, nu, col, y, a) < math.inf:
+            if farkas.search(A, beta, model, mu, c, off, col[:r], CERT_RTOL):
+                status = INFEASIBLE_CONE
+    if status == INFEASIBLE_CONE:
+        for i in range(6):
+            w_out[i] = 0.0
+            for j in range(r):
+                w_out[i] += U[i, j] * col[j]
+    info[I_STATUS] = status
+    info[I_ITER] = it
+    info[I_DEC] = lam2 / 2.0
+    info[I_RES] = rpn
+    for i in range(6):
+        nu_out[i] = 0.0
+        for j in range(r):
+            nu_out[i] += U[i, j] * nu[j]
