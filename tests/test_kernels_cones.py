@@ -201,6 +201,12 @@ def test_x_of_z_inverts_the_gradient_of_log_det(contact, margin):
                                    abs=1e-14 / margin)
         np.testing.assert_allclose(-g, z, rtol=1e-7, atol=1e-9 * np.abs(z).max())
         assert z @ x == pytest.approx(s)
+        x2, Hi, Hi_x = np.empty(s), np.empty((s, s)), np.empty((s, s))
+        assert cones.x_of_z_hess_inv(m, mu, c, z, x2, Hi) == ld
+        np.testing.assert_array_equal(x2, x)
+        assert cones.neg_logdet_hess_inv(m, mu, c, x, Hi_x)
+        tol = 1e-9 if margin > 1e-4 else 1e-3  # from x: cancellation in a^2 - |w|^2
+        np.testing.assert_allclose(Hi, Hi_x, rtol=tol, atol=tol * np.abs(Hi).max())
     z = dual_points(contact, rng, 0.5)[0]
     z[0 if m == cones.FPC else 2] *= -1.0
     x = np.full(s, np.nan)
