@@ -63,9 +63,11 @@ def flatten(problem: GraspProblem) -> Flat:
     return Flat(model, mu, c, off, off[sfce] + 3, np.asarray(problem.normal_index), sfce)
 
 
-def scales(problem: GraspProblem, flat: Flat, e0: np.ndarray) -> tuple[float, float]:
-    """(F, L): a force scale from f_o and from e0 (the optimum of phi with f_o = 0 has forces
-    ~ n / |e0|_1), and the largest contact distance from the origin of O."""
+def scales(problem: GraspProblem, flat: Flat, e0: np.ndarray) -> tuple[float, float, float]:
+    """(F, L, tau0): a force scale from f_o and from e0 (the optimum of phi with f_o = 0 has
+    e0.x = n), the largest contact distance from the origin of O, and the first weight
+    stage of the kernel: 0.1 F_e / F, measured best (fewest Newton steps on the random
+    and singular sets, and the only way when f_o outweighs e0 by orders of magnitude)."""
     L = float(np.sqrt(np.max(np.einsum("ij,ij->i", problem.positions, problem.positions))))
     if not L > 0.0:
         L = float(np.max(problem.mu_t[flat.sfce])) if flat.sfce.size else 1.0
@@ -73,8 +75,11 @@ def scales(problem: GraspProblem, flat: Flat, e0: np.ndarray) -> tuple[float, fl
     F_b = (math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2)
            + math.sqrt(f[3] ** 2 + f[4] ** 2 + f[5] ** 2) / L) / problem.k
     e1 = float(np.abs(e0).sum()) + float(np.abs(e0[flat.tau]).sum()) * (L - 1.0)
-    F = F_b + (problem.n / e1 if e1 > 0.0 else 0.0)
-    return (F if F > 0.0 else 1.0), L
+    F_e = problem.n / e1 if e1 > 0.0 else 0.0
+    F = F_b + F_e
+    if not F > 0.0:
+        return 1.0, L, 1.0
+    return F, L, 0.1 * F_e / F
 
 
 class MaxDetKKT(Solver):
@@ -94,7 +99,7 @@ class MaxDetKKT(Solver):
         t0 = time.perf_counter()
         fl = offline
         e0 = problem.weights
-        F, L = scales(problem, fl, e0)
+        F, L, tau0 = scales(problem, fl, e0)
         d = np.ones(problem.n)  # x = F d x_s
         d[fl.tau] = L
         G = problem.G * d
@@ -107,8 +112,8 @@ class MaxDetKKT(Solver):
             x = np.zeros(problem.n)
         rec = np.empty((max_iter + 1 if self.options["record"] else 0, problem.n))
         nu, w, info = np.empty(6), np.empty(6), np.zeros(kkt.INFO_SIZE)
-        kkt.solve(G, b, e0s, fl.model, fl.mu, fl.c * L, fl.off, x, tol, max_iter, rec, nu, w,
-                  info)
+        kkt.solve(G, b, e0s, fl.model, fl.mu, fl.c * L, fl.off, x, tol, max_iter, tau0, rec, nu,
+                  w, info)
         code, it = int(info[kkt.I_STATUS]), int(info[kkt.I_ITER])
         msg = _MESSAGES[code].format(dec=info[kkt.I_DEC], res=info[kkt.I_RES], it=it,
                                      rank=int(info[kkt.I_RANK]))

@@ -31,6 +31,7 @@ CERT_RTOL = 1e-10  # certificate: dual-cone slack relative to its scale (farkas.
 EPS_P = 1e-10  # optimal: |A x - beta| <= EPS_P (|beta| + |x|) (scaled units)
 T_MIN = 1e-12  # shortest step before the line search is said to stall
 FULL = 0.04  # lambda^2 below this: the full step, untested (quadratic phase)
+STAGE_TOL = 0.5  # decrement^2/2 that ends a stage of the weights (tau < 1)
 AUX_TRIGGER = 1e-4  # nu / |nu| this close to a certificate: run farkas.search once
 
 # info[] slots and status codes
@@ -109,12 +110,15 @@ def warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb):
 
 
 @njit(cache=True)
-def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, X_rec, nu_out, w_out, info):
+def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_out,
+          info):
     """min e0^T x - log det Q(x) s.t. G x = b.  x: a warm start on entry (used if strictly
     inside the cones and its multipliers are dual feasible), the result on exit.
     nu_out: multipliers (e0 - grad log det Q + G^T nu = 0); w_out: the certificate
     (G^T w in K*, w.b < 0) when infeasible; info: the I_* slots.  X_rec (m x n, m may be 0)
-    receives the first m iterates."""
+    receives the first m iterates.  tau0 < 1: the weights go tau0 e0, 10 tau0 e0, ..., e0
+    (nu scaled along, which keeps it dual feasible), each stage centred roughly: the
+    barrier-method path for problems whose f_o outweighs e0 by far."""
     k, n = model.shape[0], x.shape[0]
     U = np.empty((6, 6))
     r = range_basis(G, U, RANK_RTOL)
@@ -149,9 +153,11 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, X_rec, nu_out, w_out, i
     S, S0 = np.zeros((r, r)), np.zeros((r, r))
     rp, nu, dn, nt, col = np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(6)
     info[I_WARM] = 1.0 if warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb) else 0.0
+    tau = 1.0 if info[I_WARM] else min(1.0, tau0)
     if not info[I_WARM]:
         nu[:] = 0.0
-    ld = center(model, mu, c, off, e0, A, nu, z, x, Hb)
+    ew = tau * e0  # the weights of the current stage
+    ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
     if ld == -math.inf:
         info[I_STATUS] = E0_OUTSIDE
         return
@@ -206,6 +212,16 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, X_rec, nu_out, w_out, i
         if unit_violation(A, beta, model, mu, c, off, dn, col, y, a) <= CERT_RTOL:
             status = INFEASIBLE_CONE  # the Newton direction
             break
+        if tau < 1.0 and lam2 / 2.0 <= max(tol, STAGE_TOL):  # next stage: weights x 10
+            m10 = min(1.0, 10.0 * tau) / tau
+            tau *= m10
+            for q in range(n):
+                ew[q] = tau * e0[q]
+            for j in range(r):
+                nu[j] *= m10  # z -> m10 z: still inside the dual cones
+            ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
+            gv = dual_value(beta, nu, n, ld)
+            continue
         if lam2 / 2.0 <= tol:  # the primal KKT step x - H^-1 A^T dn balances x
             for q in range(n):
                 s = x[q]
@@ -244,7 +260,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, X_rec, nu_out, w_out, i
         while t >= T_MIN:
             for j in range(r):
                 nt[j] = nu[j] + t * dn[j]
-            lt = center(model, mu, c, off, e0, A, nt, zt, xt, Ht)
+            lt = center(model, mu, c, off, ew, A, nt, zt, xt, Ht)
             if lt > -math.inf:
                 gt = dual_value(beta, nt, n, lt)
                 if (t == 1.0 and lam2 < FULL) or gt >= gv + ALPHA * t * lam2:
