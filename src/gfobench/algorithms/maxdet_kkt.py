@@ -1,26 +1,22 @@
-"""maxdet-kkt: compiled infeasible-start Newton on the max-det KKT system in x.
+"""maxdet-kkt: compiled max-det Newton on the KKT system in x (kernels/kkt.py).
 
-No initial-point method: Newton starts strictly inside every cone (x_n = s, tangentials 0)
-and reaches G x = f_o on the way (Boyd & Vandenberghe 10.3), so singular configurations
-are no special case.  Infeasibility is reported only with a certificate w (G^T w in K*,
-w.f_o < 0), see gfobench.certificate.
-
-Units: the problem is solved nondimensionalized, forces divided by F and lengths by L
-(x_tau by F L, moments of f_o by L, mu_t by L; e0, of unit 1/force, multiplied by F).  Then
-Q(x) = F Q_s(x_s), so phi(x) = phi_s(x_s) - n log F: the forces and phi do not depend on
-the units in which a problem is written, as long as e0 is converted with them.
+No initial-point method: every iterate is strictly inside the cones and G x = f_o holds
+from the last step on, so singular configurations are no special case.  Infeasibility is
+reported only with a certificate w (G^T w in K*, w.f_o < 0; gfobench.certificate).  The
+problem is solved nondimensionalized (kernels/units.py): the forces found do not depend
+on the units, and phi shifts by -n log w when forces are scaled by w (e0 by 1 / w).
 """
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from gfobench.algorithms.base import RunOutput, Solver
-from gfobench.kernels import cones, kkt
+from gfobench.kernels import cones, kkt, units
 from gfobench.problems.problem import GraspProblem
 
 _MESSAGES = {
@@ -48,38 +44,30 @@ class Flat:
     c: np.ndarray  # (k,) mu / mu_t for SFCE, else 0
     off: np.ndarray  # (k + 1,) int64 offsets of x_i
     tau: np.ndarray  # indices of the x_tau components
-    normal: np.ndarray  # indices of the x_n components
-    sfce: np.ndarray  # contacts with an SFCE block
+
+
+@lru_cache(maxsize=256)
+def _flatten(model_key: tuple) -> Flat:
+    models, mu_k, mut_k = model_key
+    model = np.array([cones.MODEL_CODE[m.value] for m in models], dtype=np.int64)
+    mu = np.array(mu_k, dtype=float)
+    c = np.zeros(len(models))
+    sfce = np.flatnonzero(model == cones.SFCE)
+    c[sfce] = mu[sfce] / np.array([mut_k[i] for i in sfce], dtype=float)
+    off = np.zeros(len(models) + 1, dtype=np.int64)
+    off[1:] = np.cumsum([m.size for m in models])
+    tau = off[sfce] + 3
+    for arr in (model, mu, c, off, tau):
+        arr.setflags(write=False)
+    return Flat(model, mu, c, off, tau)
 
 
 def flatten(problem: GraspProblem) -> Flat:
-    model = np.array([cones.MODEL_CODE[m.value] for m in problem.models], dtype=np.int64)
-    mu = np.array(problem.mu, dtype=float)
-    c = np.zeros(problem.k)
-    sfce = np.flatnonzero(model == cones.SFCE)
-    c[sfce] = mu[sfce] / problem.mu_t[sfce]
-    off = np.zeros(problem.k + 1, dtype=np.int64)
-    off[1:] = np.cumsum([m.size for m in problem.models])
-    return Flat(model, mu, c, off, off[sfce] + 3, np.asarray(problem.normal_index), sfce)
+    """The kernel arrays of the problem's contact models (shared by equal model lists)."""
+    return _flatten(problem.model_key)
 
 
-def scales(problem: GraspProblem, flat: Flat, e0: np.ndarray) -> tuple[float, float, float]:
-    """(F, L, tau0): a force scale from f_o and from e0 (the optimum of phi with f_o = 0 has
-    e0.x = n), the largest contact distance from the origin of O, and the first weight
-    stage of the kernel: 0.1 F_e / F, measured best (fewest Newton steps on the random
-    and singular sets, and the only way when f_o outweighs e0 by orders of magnitude)."""
-    L = float(np.sqrt(np.max(np.einsum("ij,ij->i", problem.positions, problem.positions))))
-    if not L > 0.0:
-        L = float(np.max(problem.mu_t[flat.sfce])) if flat.sfce.size else 1.0
-    f = problem.wrench
-    F_b = (math.sqrt(f[0] ** 2 + f[1] ** 2 + f[2] ** 2)
-           + math.sqrt(f[3] ** 2 + f[4] ** 2 + f[5] ** 2) / L) / problem.k
-    e1 = float(np.abs(e0).sum()) + float(np.abs(e0[flat.tau]).sum()) * (L - 1.0)
-    F_e = problem.n / e1 if e1 > 0.0 else 0.0
-    F = F_b + F_e
-    if not F > 0.0:
-        return 1.0, L, 1.0
-    return F, L, 0.1 * F_e / F
+_NO_RECORD = np.empty((0, 0))
 
 
 class MaxDetKKT(Solver):
@@ -97,37 +85,25 @@ class MaxDetKKT(Solver):
 
     def run(self, problem, offline: Flat, *, start, tol, max_iter, deadline) -> RunOutput:
         t0 = time.perf_counter()
-        fl = offline
-        e0 = problem.weights
-        F, L, tau0 = scales(problem, fl, e0)
-        d = np.ones(problem.n)  # x = F d x_s
-        d[fl.tau] = L
-        G = problem.G * d
-        G[3:] /= L
-        b = problem.wrench / F
-        b[3:] /= L
-        e0s = e0 * (F * d)
-        x = np.zeros(problem.n) if start is None else np.array(start, dtype=float) / (F * d)
-        if x.shape != (problem.n,) or not np.all(np.isfinite(x)):
-            x = np.zeros(problem.n)
-        rec = np.empty((max_iter + 1 if self.options["record"] else 0, problem.n))
+        fl, n = offline, problem.n
+        x = np.zeros(n)
+        if start is not None:
+            x0 = np.asarray(start, dtype=float)
+            if x0.shape == (n,) and np.isfinite(x0).all():  # used if strictly inside
+                x[:] = x0
+        rec = np.zeros((max_iter + 1, n)) if self.options["record"] else _NO_RECORD
         nu, w, info = np.empty(6), np.empty(6), np.zeros(kkt.INFO_SIZE)
-        kkt.solve(G, b, e0s, fl.model, fl.mu, fl.c * L, fl.off, x, tol, max_iter, tau0, rec, nu,
-                  w, info)
+        units.solve(problem.G, problem.wrench, problem.weights, problem.positions, fl.model,
+                    fl.mu, fl.c, fl.off, fl.tau, x, tol, max_iter, rec, nu, w, info)
         code, it = int(info[kkt.I_STATUS]), int(info[kkt.I_ITER])
         msg = _MESSAGES[code].format(dec=info[kkt.I_DEC], res=info[kkt.I_RES], it=it,
                                      rank=int(info[kkt.I_RANK]))
         if start is not None:
             msg += "; warm start" if info[kkt.I_WARM] else "; start ignored (not strictly inside)"
-        cert = None
         if code in (kkt.INFEASIBLE_RANGE, kkt.INFEASIBLE_CONE):
-            w[3:] /= L
-            cert = w / np.linalg.norm(w)
-            return RunOutput("infeasible", None, message=msg, iterations=it, certificate=cert)
-        x *= F * d
+            return RunOutput("infeasible", None, message=msg, iterations=it, certificate=w)
         iterates = []
         if rec.shape[0]:  # the kernel has no clock: elapsed times interpolated per step
-            el = time.perf_counter() - t0
-            m = min(it + 1, rec.shape[0])
-            iterates = [(el * (j + 1) / m, rec[j] * (F * d)) for j in range(m)]
+            el, m = time.perf_counter() - t0, min(it + 1, rec.shape[0])
+            iterates = [(el * (j + 1) / m, rec[j]) for j in range(m)]
         return RunOutput(_STATUS[code], x, None, msg, it, iterates=iterates)

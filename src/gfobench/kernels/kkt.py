@@ -35,8 +35,8 @@ STAGE_TOL = 0.5  # decrement^2/2 that ends a stage of the weights (tau < 1)
 AUX_TRIGGER = 1e-4  # nu / |nu| this close to a certificate: run farkas.search once
 
 # info[] slots and status codes
-I_STATUS, I_ITER, I_DEC, I_RES, I_RANK, I_WARM = range(6)
-INFO_SIZE = 6
+I_STATUS, I_ITER, I_DEC, I_RES, I_RANK, I_WARM, I_EVALS, I_SEARCH = range(8)
+INFO_SIZE = 8
 OPTIMAL, INFEASIBLE_RANGE, INFEASIBLE_CONE, MAX_ITER, STALLED, NOT_PD, E0_OUTSIDE = range(7)
 
 
@@ -140,6 +140,8 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         nperp += p * p
     nu_out[:] = 0.0
     info[I_ITER] = 0
+    info[I_EVALS] = 0
+    info[I_SEARCH] = 0
     if nperp > (1e2 * CERT_RTOL) ** 2 * nb:
         info[I_STATUS] = INFEASIBLE_RANGE
         return
@@ -149,7 +151,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
     xt, zt = np.zeros(n), np.zeros(n)
     Hb, Ht = np.zeros((k, 4, 4)), np.zeros((k, 4, 4))  # H_i^-1 at x and at the trial x
     Hs = np.zeros((4, 4))
-    Z = np.zeros((n, r))
+    Zt = np.zeros((r, n))
     S, S0 = np.zeros((r, r)), np.zeros((r, r))
     rp, nu, dn, nt, col = np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(6)
     info[I_WARM] = 1.0 if warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb) else 0.0
@@ -173,17 +175,18 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
                 break
             if v < AUX_TRIGGER and not searched:
                 searched = True
+                info[I_SEARCH] += 1
                 if farkas.search(A, beta, model, mu, c, off, col[:r], CERT_RTOL):
                     status = INFEASIBLE_CONE
                     break
-        for i in range(k):  # Z_i = H_i^-1 A_i^T
+        for i in range(k):  # Zt = (H^-1 A^T)^T, blockwise
             o, o1 = off[i], off[i + 1]
-            for q in range(o, o1):
-                for j in range(r):
+            for j in range(r):
+                for q in range(o, o1):
                     s = 0.0
                     for l in range(o, o1):
                         s += Hb[i, q - o, l - o] * A[j, l]
-                    Z[q, j] = s
+                    Zt[j, q] = s
         rpn, xn = 0.0, 0.0
         for j in range(r):  # rp = A x - beta (the dual gradient), S = A Z
             s = -beta[j]
@@ -191,11 +194,12 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
                 s += A[j, q] * x[q]
             rp[j] = s
             rpn += s * s
-            for l in range(r):
+            for l in range(j, r):
                 t = 0.0
                 for q in range(n):
-                    t += A[j, q] * Z[q, l]
+                    t += A[j, q] * Zt[l, q]
                 S[j, l] = t
+                S[l, j] = t
         for q in range(n):
             xn += x[q] * x[q]
         rpn = math.sqrt(rpn)
@@ -226,7 +230,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
             for q in range(n):
                 s = x[q]
                 for j in range(r):
-                    s -= Z[q, j] * dn[j]
+                    s -= Zt[j, q] * dn[j]
                 xt[q] = s
             inside = True
             for i in range(k):
@@ -256,16 +260,20 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         for i in range(k):
             o, o1 = off[i], off[i + 1]
             tmax = min(tmax, cones.dual_max_step(model[i], mu[i], c[i], z[o:o1], dz[o:o1]))
+        # the full step (or 0.99 of the way to the boundary), then the damped step
+        # 1 / (1 + lambda), which self-concordance guarantees (B & V 9.6.4), then halving
         t = 1.0 if tmax > 1.0 else 0.99 * tmax
+        damped = 1.0 / (1.0 + math.sqrt(lam2))
         while t >= T_MIN:
             for j in range(r):
                 nt[j] = nu[j] + t * dn[j]
             lt = center(model, mu, c, off, ew, A, nt, zt, xt, Ht)
+            info[I_EVALS] += 1
             if lt > -math.inf:
                 gt = dual_value(beta, nt, n, lt)
                 if (t == 1.0 and lam2 < FULL) or gt >= gv + ALPHA * t * lam2:
                     break
-            t *= BETA
+            t = min(BETA * t, damped) if t > damped else BETA * t
         if t < T_MIN:
             status = STALLED
             break
@@ -277,6 +285,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         it += 1
     if status in (MAX_ITER, STALLED, NOT_PD):  # last chance: the search from nu / |nu|
         if unit_violation(A, beta, model, mu, c, off, nu, col, y, a) < math.inf:
+            info[I_SEARCH] += 1
             if farkas.search(A, beta, model, mu, c, off, col[:r], CERT_RTOL):
                 status = INFEASIBLE_CONE
     if status == INFEASIBLE_CONE:
