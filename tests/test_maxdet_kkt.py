@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import gfobench
 from gfobench.algorithms.barrier import logdet_derivs
@@ -258,3 +260,31 @@ def test_weights_outside_the_dual_cone_fail_with_a_message(solver):
     e0[0] = 10.0  # |e0_t| > e0_n / mu
     r = solver.solve(GraspProblem(p.contacts, p.wrench, e0))
     assert r.status == "failed" and "dual cones" in r.message
+
+
+# -- any grasp ---------------------------------------------------------------------------
+unit = st.lists(st.floats(-1, 1), min_size=3, max_size=3).filter(
+    lambda v: np.linalg.norm(v) > 0.1)
+contact = st.builds(
+    lambda p, n, m, mu, mut: Contact.create(p, n, m, mu, mut if m == "SFCE" else None),
+    st.lists(st.floats(-0.2, 0.2), min_size=3, max_size=3), unit,
+    st.sampled_from(["FPC", "PCWF", "SFCE"]), st.floats(0.1, 1.5), st.floats(0.002, 0.05))
+grasp = st.builds(lambda cs, w: GraspProblem(tuple(cs), w),
+                  st.lists(contact, min_size=1, max_size=6),
+                  st.lists(st.floats(-20, 20), min_size=6, max_size=6))
+
+
+@settings(max_examples=60, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(grasp)
+def test_any_grasp_is_solved_or_certified_or_left_open(problem):
+    """optimal: verified; infeasible: a checked certificate; never an exception."""
+    r = MaxDetKKT().solve(problem)
+    assert r.status in ("optimal", "infeasible", "max_iter", "failed"), r.message
+    ref = reference_optimum(problem)
+    if r.status == "optimal":
+        assert verify(problem, r, ref, tol=TOL).verified, r.message
+    elif r.status == "infeasible":
+        assert check_certificate(problem, r.certificate) and ref is None
+    else:  # only where the open cones miss G x = f_o but no strict certificate exists
+        assert ref is None, (r.status, r.message)

@@ -101,6 +101,8 @@ def chol_reg(S, S0, n, rmax):
     dmax = 0.0
     for j in range(n):
         dmax = max(dmax, S[j, j])
+    if not dmax > 0.0:  # also NaN
+        return -1.0
     S0[:n, :n] = S[:n, :n]
     reg = 0.0
     while not chol(S, n):

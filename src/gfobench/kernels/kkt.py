@@ -155,7 +155,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
     S, S0 = np.zeros((r, r)), np.zeros((r, r))
     rp, nu, dn, nt, col = np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(6)
     info[I_WARM] = 1.0 if warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb) else 0.0
-    tau = 1.0 if info[I_WARM] else min(1.0, tau0)
+    tau = 1.0 if info[I_WARM] or not tau0 > 0.0 else min(1.0, tau0)
     if not info[I_WARM]:
         nu[:] = 0.0
     ew = tau * e0  # the weights of the current stage

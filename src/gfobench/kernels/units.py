@@ -43,7 +43,7 @@ def scales(f_o, e0, pos, model, mu, c, tau):
     F = F_b + F_e
     if not F > 0.0:
         return 1.0, L, 1.0
-    return F, L, TAU0 * F_e / F
+    return F, L, (TAU0 * F_e / F if F_e > 0.0 else 1.0)
 
 
 @njit(cache=True)

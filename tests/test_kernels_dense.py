@@ -1,0 +1,51 @@
+"""The small dense kernels against numpy: the rank-revealing QR and the Cholesky solves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gfobench.kernels import dense
+from gfobench.problems.generators import generate
+
+
+def grasp_maps():
+    gs = [p.G for p in generate("random", 10, seed=1) + generate("infeasible", 10, seed=1)]
+    rng = np.random.default_rng(0)
+    gs += [rng.normal(size=(6, 3)) @ rng.normal(size=(3, 12)),  # rank 3
+           np.zeros((6, 4)), rng.normal(size=(6, 9))]
+    return gs
+
+
+@pytest.mark.parametrize("G", grasp_maps())
+def test_range_basis_is_an_orthonormal_basis_of_range_g(G):
+    U = np.empty((6, 6))
+    r = dense.range_basis(G, U, 1e-10)
+    assert r == np.linalg.matrix_rank(G, tol=1e-10 * max(np.linalg.norm(G, 2), 1e-300))
+    np.testing.assert_allclose(U.T @ U, np.eye(6), atol=1e-12)
+    scale = max(np.abs(G).max(), 1.0)
+    np.testing.assert_allclose(U[:, r:].T @ G, 0.0, atol=1e-12 * scale)  # null(G^T)
+    if r:
+        P = U[:, :r] @ U[:, :r].T
+        np.testing.assert_allclose(P @ G, G, atol=1e-12 * scale)
+
+
+def test_cholesky_solve_and_the_regularized_factor():
+    rng = np.random.default_rng(1)
+    B = rng.normal(size=(6, 6))
+    S = B @ B.T + 0.1 * np.eye(6)
+    b = rng.normal(size=6)
+    L, out = S.copy(), np.empty(6)
+    assert dense.chol(L, 6)
+    dense.chol_solve(L, 6, b, out)
+    np.testing.assert_allclose(S @ out, b, atol=1e-12)
+    # rank 5 and a tiny negative eigenvalue (rounding): the least regularization factors it
+    v = rng.normal(size=6)
+    P = np.eye(6) - np.outer(v, v) / (v @ v)
+    S1 = P @ S @ P - 1e-13 * np.diag(S).max() * np.outer(v, v) / (v @ v)
+    L = S1.copy()
+    reg = dense.chol_reg(L, np.empty((6, 6)), 6, 1e-6)
+    assert 0 < reg <= 1e-6 * np.diag(S1).max()
+    np.testing.assert_allclose(np.tril(L) @ np.tril(L).T, S1 + reg * np.eye(6), atol=1e-12)
+    assert not dense.chol(-np.eye(3), 3)
+    assert dense.chol_reg(-np.eye(3), np.empty((3, 3)), 3, 1e-6) == -1.0
