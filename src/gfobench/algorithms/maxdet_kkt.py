@@ -71,9 +71,16 @@ _NO_RECORD = np.empty((0, 0))
 
 
 class MaxDetKKT(Solver):
+    """Options: ``record`` (keyword only, default False): keep the iterates for the history
+    (their elapsed times are interpolated: the kernel has no clock).  Stopping: Newton
+    decrement^2/2 <= tol (the phi accuracy), then one balancing step with
+    |G x - f_o| <= 1e-10 (|f_o| + |x|) in the scaled units.  ``time_limit`` is not polled
+    (a solve is max_iter steps of O(contacts) work).  A ``start`` is used when strictly
+    inside the cones (its multipliers, by least squares, then start the dual)."""
+
     name = "maxdet-kkt"
-    description = ("compiled infeasible-start Newton on the max-det KKT system (6 x 6 Schur "
-                   "complement per step); infeasible only with a certificate")
+    description = ("compiled max-det Newton on the KKT system (6 x 6 Schur complement per "
+                   "step, no phase I); infeasible only with a certificate")
     default_tol = 1e-9  # Newton decrement^2/2: the phi accuracy
     default_max_iter = 100
 
