@@ -151,7 +151,8 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
     xt, zt = np.zeros(n), np.zeros(n)
     Hb, Ht = np.zeros((k, 4, 4)), np.zeros((k, 4, 4))  # H_i^-1 at x and at the trial x
     Hs = np.zeros((4, 4))
-    Zt = np.zeros((r, n))
+    Z = np.zeros((n, r))
+    At = A.T.copy()  # rows contiguous
     S, S0 = np.zeros((r, r)), np.zeros((r, r))
     rp, nu, dn, nt, col = np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(6)
     info[I_WARM] = 1.0 if warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb) else 0.0
@@ -179,27 +180,24 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
                 if farkas.search(A, beta, model, mu, c, off, col[:r], CERT_RTOL):
                     status = INFEASIBLE_CONE
                     break
-        for i in range(k):  # Zt = (H^-1 A^T)^T, blockwise
+        S[:, :] = 0.0  # Z = H^-1 A^T blockwise, S = A Z, rp = A x - beta (the dual gradient)
+        rp[:] = -beta
+        for i in range(k):
             o, o1 = off[i], off[i + 1]
+            for q in range(o, o1):
+                Z[q, :] = 0.0
+                for l in range(o, o1):
+                    h = Hb[i, q - o, l - o]
+                    for j in range(r):
+                        Z[q, j] += h * At[l, j]
+        for q in range(n):
             for j in range(r):
-                for q in range(o, o1):
-                    s = 0.0
-                    for l in range(o, o1):
-                        s += Hb[i, q - o, l - o] * A[j, l]
-                    Zt[j, q] = s
+                rp[j] += At[q, j] * x[q]
+                for l in range(r):
+                    S[j, l] += At[q, j] * Z[q, l]
         rpn, xn = 0.0, 0.0
-        for j in range(r):  # rp = A x - beta (the dual gradient), S = A Z
-            s = -beta[j]
-            for q in range(n):
-                s += A[j, q] * x[q]
-            rp[j] = s
-            rpn += s * s
-            for l in range(j, r):
-                t = 0.0
-                for q in range(n):
-                    t += A[j, q] * Zt[l, q]
-                S[j, l] = t
-                S[l, j] = t
+        for j in range(r):
+            rpn += rp[j] * rp[j]
         for q in range(n):
             xn += x[q] * x[q]
         rpn = math.sqrt(rpn)
@@ -230,7 +228,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
             for q in range(n):
                 s = x[q]
                 for j in range(r):
-                    s -= Zt[j, q] * dn[j]
+                    s -= Z[q, j] * dn[j]
                 xt[q] = s
             inside = True
             for i in range(k):
