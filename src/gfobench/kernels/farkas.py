@@ -50,15 +50,15 @@ def violation(A, beta, model, mu, c, off, w, y, a):
 
 
 @njit(cache=True)
-def _dual_barrier(model, mu, c, off, y, g, H):
+def _dual_barrier(model, mu, c, off, y, g, H, yp, d):
     """-sum_i log det of the dual arrow at y (inf outside), gradient g, Hessian blocks H
-    (k x 4 x 4): the primal kernel on y' = D y with mu' = 1, c' = 1 / c."""
+    (k x 4 x 4): the primal kernel on y' = D y with mu' = 1, c' = 1 / c.  yp, d: scratch
+    4-vectors."""
     f = 0.0
-    yp = np.empty(4)
     for i in range(model.shape[0]):
         o, o1 = off[i], off[i + 1]
         ni = o1 - o
-        d = np.ones(4)
+        d[:] = 1.0
         if model[i] != cones.FPC:
             d[0] = d[1] = d[3] = mu[i]
         for q in range(ni):
@@ -82,6 +82,7 @@ def search(A, beta, model, mu, c, off, w, tol):
     k = model.shape[0]
     y, a, g, gt, dy = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
     H, Ht = np.zeros((k, 4, 4)), np.zeros((k, 4, 4))
+    yp, d4 = np.zeros(4), np.zeros(4)
     M, M0 = np.zeros((r + 1, r + 1)), np.zeros((r + 1, r + 1))
     grad, u1, u2, d, cvec = (np.zeros(r + 1), np.zeros(r + 1), np.zeros(r + 1),
                              np.zeros(r + 1), np.zeros(r + 1))
@@ -125,7 +126,7 @@ def search(A, beta, model, mu, c, off, w, tol):
             for j in range(r):
                 w[j] = v[j] / math.sqrt(nrm)
             return True
-        f = tb * v[r] + _dual_barrier(model, mu, c, off, y, g, H)
+        f = tb * v[r] + _dual_barrier(model, mu, c, off, y, g, H, yp, d4)
         # gradient and Hessian in (w, s): B = [A; N^T], grad = (A g, tb + N.g), M = B H B^T
         for p in range(r + 1):
             grad[p] = tb if p == r else 0.0
@@ -177,7 +178,7 @@ def search(A, beta, model, mu, c, off, w, tol):
         while t > 1e-12:
             for q in range(n):
                 a[q] = y[q] + t * dy[q]
-            ft = tb * (v[r] + t * d[r]) + _dual_barrier(model, mu, c, off, a, gt, Ht)
+            ft = tb * (v[r] + t * d[r]) + _dual_barrier(model, mu, c, off, a, gt, Ht, yp, d4)
             if ft <= f - 0.01 * t * lam2:
                 break
             t *= 0.5

@@ -181,7 +181,8 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
                     status = INFEASIBLE_CONE
                     break
         S[:, :] = 0.0  # Z = H^-1 A^T blockwise, S = A Z, rp = A x - beta (the dual gradient)
-        rp[:] = -beta
+        for j in range(r):
+            rp[j] = -beta[j]
         for i in range(k):
             o, o1 = off[i], off[i + 1]
             for q in range(o, o1):
