@@ -1,10 +1,11 @@
 """Median solve times of maxdet-kkt against socp-clarabel and cvxpy-clarabel, same run.
 
-Run: ``python benchmarks/measure_maxdet_kkt.py [repeats]``.  Grasps: generate("random",
-count=20, seed=1) filtered by finger count.  Each time is the median over the grasps of
-the per-grasp median of ``repeats`` calls, after a first (compiling, caching) call.
-"cold": a new solver per call (``MaxDetKKT().solve(p)`` / ``gfobench.solve(p, name)``);
-"reused": one solver instance (off-line cache warm).  "kernel": kkt.solve on prepared
+Run: ``python benchmarks/measure_maxdet_kkt.py [repeats] [count]``.  Grasps:
+generate("random", count, seed=1) (count 20 by default) filtered by finger count.  Each
+time is the median over the grasps of the per-grasp median of ``repeats`` calls, after a
+first (compiling, caching) call.  "cold": a new solver per call (``MaxDetKKT().solve(p)``,
+``gfobench.solve(p, name)``); "reused": one solver instance (off-line cache warm);
+"clock": the harness's own time_s (setup + run); "kernel": units.solve on the problem's
 arrays.  Grasp data (G) is computed once per problem, off the clock, as in the harness.
 """
 
@@ -48,8 +49,8 @@ def kernel_call(p):
     return call
 
 
-def main(repeats: int = 200) -> None:
-    problems = generate("random", count=20, seed=1)
+def main(repeats: int = 200, count: int = 20) -> None:
+    problems = generate("random", count=count, seed=1)
     reused = {name: algorithms.get(name) for name in ("maxdet-kkt", "socp-clarabel",
                                                       "cvxpy-clarabel")}
     rows = {}
@@ -75,6 +76,7 @@ def main(repeats: int = 200) -> None:
                                                  few))
         rows[k] = {key: statistics.median(v) * 1e6 for key, v in t.items()}
         rows[k]["grasps"] = len(ps)
+        rows[k]["steps"] = statistics.median(reused["maxdet-kkt"].solve(p).iterations for p in ps)
     keys = list(rows[3])
     print(f"{'us (median)':>14} " + " ".join(f"{k:>13}" for k in keys))
     for k, row in rows.items():
@@ -87,4 +89,4 @@ def main(repeats: int = 200) -> None:
 
 if __name__ == "__main__":
     with threadpool_limits(limits=1):
-        main(int(sys.argv[1]) if len(sys.argv) > 1 else 200)
+        main(*(int(a) for a in sys.argv[1:3]))
