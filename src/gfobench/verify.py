@@ -13,6 +13,7 @@ import numpy as np
 
 from gfobench.algorithms.base import SolveResult, Status
 from gfobench.algorithms.claims import relative_balance
+from gfobench.certificate import check_certificate
 from gfobench.problems.problem import GraspProblem
 from gfobench.reference import Reference
 
@@ -88,11 +89,16 @@ def verify(
     if result.status in (Status.OPTIMAL, Status.FEASIBLE):
         verified = checks
     elif result.status == Status.INFEASIBLE:
-        verified = reference is None and check_gap
+        # a certificate proves it on its own; else the reference must find no optimum
+        certified = result.certificate is not None and check_certificate(problem,
+                                                                        result.certificate)
+        verified = certified or (reference is None and check_gap)
     else:
         verified = False
+    bad_certificate = (result.status == Status.INFEASIBLE and result.certificate is not None
+                       and not check_certificate(problem, result.certificate))
     wrong = (result.status in (Status.OPTIMAL, Status.FEASIBLE) and not checks) or (
         result.status == Status.INFEASIBLE and reference is not None and result.exact_cones
-        and check_gap)
+        and check_gap) or bad_certificate
     return Verification(balance, cone, soc, gap, verified,
                         Status.WRONG if wrong else Status(result.status))
