@@ -27,6 +27,8 @@ from gfobench.errors import (
 from gfobench.problems.contact import Contact, ContactModel
 from gfobench.problems.io import load_problem, load_problems
 from gfobench.problems.problem import GraspProblem
+from gfobench.realtime.batch import BatchResult, solve_batch
+from gfobench.realtime.controller import ControlStep, GraspController
 from gfobench.reference import Reference, reference_optimum
 from gfobench.verify import Verification, verify
 from gfobench.version import __version__
@@ -93,6 +95,7 @@ def solve(
 
 
 __all__ = [
+    "BatchResult", "ControlStep", "GraspController", "solve_batch",
     "Contact", "ContactModel", "GfobenchError", "GraspProblem", "InvalidOption",
     "InvalidProblem", "Reference", "ReferenceFailed", "SolveResult", "Solver", "Status",
     "UnknownAlgorithm", "Verification", "__version__", "available", "load_problem",

@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from gfobench.algorithms.claims import refuted
+from gfobench.algorithms.claims import evaluate, refuted
 from gfobench.errors import InvalidOption
 from gfobench.problems.problem import GraspProblem
 
@@ -195,7 +195,7 @@ class Solver(ABC):
     variant: ClassVar[str] = ""
     #: options of this class (those of its bases are inherited, see ``declared_options``)
     OPTIONS: ClassVar[tuple[Option, ...]] = (
-        Option("record", bool, True, "keep every iterate's forces (the result's history)"),
+        Option("record", bool, False, "keep every iterate's forces (the result's history)"),
     )
     #: True when the algorithm minimizes the common max-det objective phi; its result is then
     #: checked against the reference optimum.  Baselines with another objective set False.
@@ -298,8 +298,10 @@ class Solver(ABC):
             return self._result(Status.FAILED, None, tol, message="non-finite or misshapen x",
                                 iterations=out.iterations, setup_s=t1 - t0, solve_s=t2 - t1)
         status, message = Status(out.status), out.message
-        if x is not None and status in (Status.OPTIMAL, Status.FEASIBLE):
-            why = refuted(problem, x, self.strict)  # the claim, checked in the problem's scale
+        values = evaluate(problem, x) if x is not None else None  # phi, lambda_min, balance
+        if values is not None and status in (Status.OPTIMAL, Status.FEASIBLE):
+            assert x is not None
+            why = refuted(problem, x, self.strict, values)  # the claim, in the problem's scale
             if why is not None:
                 status, message = Status.FAILED, f"claimed {status}, but {why}; {message}"
         history = [
@@ -310,7 +312,7 @@ class Solver(ABC):
             y=out.y,
             message=message,
             iterations=out.iterations,
-            objective=problem.objective(x) if x is not None else math.inf,
+            objective=values[0] if values is not None else math.inf,
             own_objective=out.own_objective,
             history=history,
             setup_s=t1 - t0,

@@ -16,35 +16,50 @@ import math
 
 import numpy as np
 
-from gfobench.kernels.blocks import min_eig
+from gfobench.kernels import claims as kclaims
+from gfobench.kernels.blocks import contact_arrays
 from gfobench.problems.problem import GraspProblem
 
 BALANCE_RTOL = 1e-7  # a claim off balance by more than this (relative) is refused
 CONE_RTOL = 1e-7  # boundary solvers: lambda_min(Q(x)) >= -CONE_RTOL max |x_n|
 
 
+def _scales(problem: GraspProblem) -> tuple[np.ndarray, np.ndarray]:
+    """Row (moments / L) and column (x_tau / L) scalings, L = max ||p_i|| (cached)."""
+    cached = problem.__dict__.get("_claim_scales")
+    if cached is None:
+        L = float(np.max(np.linalg.norm(problem.positions, axis=1)))
+        L = L if L > 0 else 1.0
+        cols = np.ones(problem.n)
+        cols[problem.torsion_index] = L  # x_tau = L * (a force)
+        cached = (np.array([1.0, 1.0, 1.0, 1 / L, 1 / L, 1 / L]), cols)
+        problem.__dict__["_claim_scales"] = cached  # frozen dataclass: a derived cache
+    return cached
+
+
+def evaluate(problem: GraspProblem, x: np.ndarray) -> tuple[float, float, float]:
+    """(phi(x), lambda_min(Q(x)), relative balance residual) in one compiled call."""
+    blk, par = contact_arrays(problem.lmi)
+    rows, cols = _scales(problem)
+    out = np.empty(3)
+    kclaims.evaluate(blk, par, problem.weights, problem.G, problem.wrench, rows, cols,
+                     np.ascontiguousarray(x, dtype=float), out)
+    return float(out[0]), float(out[1]), float(out[2])
+
+
 def relative_balance(problem: GraspProblem, x: np.ndarray) -> float:
     """||G x - f_o|| / (||f_o|| + ||G||_F ||x||) in length-normalized units (moments / L);
     0 for x = 0 and f_o = 0."""
-    G, f = problem.G, problem.wrench
-    L = float(np.max(np.linalg.norm(problem.positions, axis=1)))
-    L = L if L > 0 else 1.0
-    rows = np.array([1.0, 1.0, 1.0, 1 / L, 1 / L, 1 / L])
-    cols = np.ones(problem.n)
-    cols[problem.torsion_index] = L  # x_tau = L * (a force)
-    Gs, xs = G * rows[:, None] * cols, x / cols
-    r = float(np.linalg.norm(rows * (G @ x - f)))
-    scale = float(np.linalg.norm(rows * f)) + float(np.linalg.norm(Gs)) * float(
-        np.linalg.norm(xs))
-    return r / scale if scale > 0 else 0.0
+    return evaluate(problem, x)[2]
 
 
-def refuted(problem: GraspProblem, x: np.ndarray, strict: bool) -> str | None:
-    """Why the claim that ``x`` solves ``problem`` fails, or None when it holds."""
-    bal = relative_balance(problem, x)
+def refuted(problem: GraspProblem, x: np.ndarray, strict: bool,
+            values: tuple[float, float, float] | None = None) -> str | None:
+    """Why the claim that ``x`` solves ``problem`` fails, or None when it holds (``values``:
+    ``evaluate(problem, x)`` if already known)."""
+    _, lam, bal = values if values is not None else evaluate(problem, x)
     if not bal <= BALANCE_RTOL:
         return f"relative balance residual {bal:.1e} > {BALANCE_RTOL:g}"
-    lam = min_eig(problem.lmi, x)
     if strict and not lam > 0:
         return f"not strictly inside the cones (lambda_min(Q(x)) = {lam:.2e})"
     if not strict:

@@ -19,7 +19,7 @@ from gfobench.algorithms.base import Option, RunOutput, Solver, Status, WarmStar
 from gfobench.kernels import cones, kkt, units
 from gfobench.problems.problem import GraspProblem
 
-_MESSAGES = {
+KKT_MESSAGES = {
     kkt.OPTIMAL: "Newton decrement^2/2 = {dec:.1e} ({it} steps)",
     kkt.INFEASIBLE_RANGE: "f_o is outside range(G) (rank {rank}): certificate w in null(G^T)",
     kkt.INFEASIBLE_CONE: "certificate w after {it} steps: G^T w in the dual cones, w.f_o < 0",
@@ -30,7 +30,7 @@ _MESSAGES = {
     kkt.E0_OUTSIDE: "the weights e0 are not inside the dual cones: nu = 0 is no dual-feasible "
                     "start (needs e0_n > ||e0_t||_* per contact)",
 }
-_STATUS = {kkt.OPTIMAL: "optimal", kkt.INFEASIBLE_RANGE: "infeasible",
+KKT_STATUS = {kkt.OPTIMAL: "optimal", kkt.INFEASIBLE_RANGE: "infeasible",
            kkt.INFEASIBLE_CONE: "infeasible", kkt.MAX_ITER: "max_iter", kkt.STALLED: "failed",
            kkt.NOT_PD: "failed", kkt.E0_OUTSIDE: "failed"}
 
@@ -109,7 +109,7 @@ class MaxDetKKT(Solver):
         units.solve(problem.G, problem.wrench, problem.weights, problem.positions, fl.model,
                     fl.mu, fl.c, fl.off, fl.tau, x, tol, max_iter, rec, nu, w, info)
         code, it = int(info[kkt.I_STATUS]), int(info[kkt.I_ITER])
-        msg = _MESSAGES[code].format(dec=info[kkt.I_DEC], res=info[kkt.I_RES], it=it,
+        msg = KKT_MESSAGES[code].format(dec=info[kkt.I_DEC], res=info[kkt.I_RES], it=it,
                                      rank=int(info[kkt.I_RANK]))
         if start is not None:
             msg += "; warm start" if info[kkt.I_WARM] else "; start ignored (not strictly inside)"
@@ -119,4 +119,4 @@ class MaxDetKKT(Solver):
         if rec.shape[0]:  # the kernel has no clock: elapsed times interpolated per step
             el, m = time.perf_counter() - t0, min(it + 1, rec.shape[0])
             iterates = [(el * (j + 1) / m, rec[j]) for j in range(m)]
-        return RunOutput(Status(_STATUS[code]), x, None, msg, it, iterates=iterates)
+        return RunOutput(Status(KKT_STATUS[code]), x, None, msg, it, iterates=iterates)

@@ -30,7 +30,7 @@ def collect_convergence(out: Path, algs: Sequence[str], rerun: bool) -> None:
         if a not in algs or ((p.name, a) in present and not rerun):
             continue
         conv.discard([k for k in conv.keys() if k[:2] == (p.name, a)])
-        solver = algorithms.get(a)  # records its iterates
+        solver = algorithms.get(a, record=True)
         try:
             out_run = solver.run(p, solver.setup(p), start=None, tol=1e-10, max_iter=100,
                                  deadline=Deadline(None))

@@ -20,8 +20,11 @@ import numpy as np
 
 from gfobench import algorithms
 from gfobench.algorithms.base import Solver, SolveResult, Status
+from gfobench.algorithms.maxdet_kkt import KKT_MESSAGES, KKT_STATUS, MaxDetKKT
 from gfobench.errors import InvalidProblem
 from gfobench.kernels import grasp as kgrasp
+from gfobench.kernels import kkt
+from gfobench.kernels.control import control_step, phi
 from gfobench.problems.contact import Contact, ContactModel, parse_model
 from gfobench.problems.problem import GraspProblem
 
@@ -87,6 +90,24 @@ class GraspController:
         self._no_tangents = np.full((k, 3), np.nan)
         self.normal_index = self._off[:-1] + np.array([m.normal_slot for m in self.models])
         self.x_prev: np.ndarray | None = None
+        # the compiled path (maxdet-kkt): every array of a step allocated once, here
+        self.fast = isinstance(self.solver, MaxDetKKT) and not self.solver.options["record"]
+        self._mu = np.array([c.mu for c in self._template])
+        self._c = np.array([c.mu / c.mu_torsion if c.mu_torsion else 0.0
+                            for c in self._template])
+        self._tau = self._off[:-1][self._model == 2] + 3
+        self._e0 = self.e0 if self.e0 is not None else np.zeros(self.n)
+        if self.e0 is None:
+            self._e0[self.normal_index] = 1.0
+        self._G = np.empty((6, self.n))
+        self._frames = np.empty((k, 3, 3))
+        self._bad = np.zeros(1, dtype=np.int64)
+        self._x = np.zeros(self.n)
+        self._rec = np.empty((0, self.n))
+        self._nu, self._w = np.empty(6), np.empty(6)
+        self._info = np.zeros(kkt.INFO_SIZE)
+        self._default_tol = self.solver.default_tol if tol is None else float(tol)
+        self._default_iter = self.solver.default_max_iter if max_iter is None else max_iter
 
     def reset(self) -> None:
         """Forget the previous forces: the next step is solved cold."""
@@ -107,6 +128,42 @@ class GraspController:
             out.append(a)
         return out[0], out[1], out[2]
 
+    def _fast_step(self, t0: float, P: np.ndarray, N: np.ndarray, T: np.ndarray,
+                   wrench: object) -> ControlStep:
+        f = np.asarray(wrench, dtype=float)
+        if f.shape != (6,) or not np.all(np.isfinite(f)):
+            raise InvalidProblem(f"wrench must be 6 finite numbers, got {wrench!r:.80}")
+        x = self._x
+        if self.x_prev is None:
+            x[:] = 0.0
+        else:
+            x[:] = self.x_prev
+        code = control_step(P, N, T, f, self._e0, self._model, self._mu, self._c, self._off,
+                            self._tau, x, self._default_tol, self._default_iter, self._G,
+                            self._frames, self._bad, self._rec, self._nu, self._w, self._info)
+        if code != kgrasp.OK:
+            raise InvalidProblem(f"contact {int(self._bad[0])}: {_FIELD[code]}")
+        kcode, it = int(self._info[kkt.I_STATUS]), int(self._info[kkt.I_ITER])
+        status = Status(KKT_STATUS[kcode])
+        t1 = time.perf_counter()
+        if status != Status.OPTIMAL:
+            self.x_prev = None
+            cert = self._w.copy() if status == Status.INFEASIBLE else None
+            res = self.solver._result(status, None, self._default_tol, iterations=it,
+                                      solve_s=t1 - t0, certificate=cert,
+                                      message=KKT_MESSAGES[kcode].format(
+                                          dec=self._info[kkt.I_DEC], res=self._info[kkt.I_RES],
+                                          it=it, rank=int(self._info[kkt.I_RANK])))
+            return ControlStep(None, None, status, it, math.inf, t1 - t0, res.message, res)
+        xs = x.copy()
+        self.x_prev = xs
+        forces = np.empty((self.k, 4))
+        kgrasp.world_forces(xs, self._model, self._off, self._frames, forces)
+        obj = phi(self._e0, self._model, self._mu, self._c, self._off, xs)
+        res = self.solver._result(status, xs, self._default_tol, iterations=it, solve_s=t1 - t0,
+                                  objective=obj)
+        return ControlStep(xs, forces, status, it, obj, t1 - t0, "", res)
+
     def problem(self, positions: object, normals: object, wrench: object,
                 tangents: object = None) -> GraspProblem:
         """The GraspProblem of one configuration (validated, with named errors)."""
@@ -121,6 +178,8 @@ class GraspController:
         """Forces for a new configuration, warm-started from the previous step's."""
         t0 = time.perf_counter()
         P, N, T = self._arrays(positions, normals, tangents)
+        if self.fast:
+            return self._fast_step(t0, P, N, T, wrench)
         G = np.empty((6, self.n))
         frames = np.empty((self.k, 3, 3))
         bad = np.zeros(1, dtype=np.int64)

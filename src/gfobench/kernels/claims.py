@@ -1,0 +1,41 @@
+"""The harness's per-solve numbers, compiled: phi(x), lambda_min(Q(x)) and the relative,
+length-normalized balance residual in one call (algorithms.claims explains the measures)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from gfobench.kernels import cones
+
+
+@njit(cache=True)
+def evaluate(blk, par, e0, G, f, rows, cols, x, out):
+    """out = (phi(x), lambda_min(Q(x)), relative balance); phi inf outside the open cone."""
+    n = x.shape[0]
+    phi, lam = 0.0, np.inf
+    v = np.empty(4)
+    for q in range(n):
+        phi += e0[q] * x[q]
+    for i in range(blk.shape[0]):
+        model, o, s = blk[i, 0], blk[i, 1], blk[i, 2]
+        xi = x[o:o + s]
+        ld = cones.logdet(model, par[i, 0], par[i, 1], xi)
+        phi = np.inf if ld == -np.inf else phi - ld
+        lam = min(lam, cones.min_eig(model, par[i, 0], par[i, 1], xi, v))
+    r2, f2, g2, x2 = 0.0, 0.0, 0.0, 0.0
+    for j in range(6):
+        s = -f[j]
+        for q in range(n):
+            s += G[j, q] * x[q]
+            g = G[j, q] * rows[j] * cols[q]
+            g2 += g * g
+        r2 += (rows[j] * s) ** 2
+        f2 += (rows[j] * f[j]) ** 2
+    for q in range(n):
+        x2 += (x[q] / cols[q]) ** 2
+    scale = math.sqrt(f2) + math.sqrt(g2) * math.sqrt(x2)
+    out[0], out[1] = phi, lam
+    out[2] = math.sqrt(r2) / scale if scale > 0.0 else 0.0

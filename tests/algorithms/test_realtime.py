@@ -1,0 +1,103 @@
+"""The control-loop API: GraspController (compiled step for maxdet-kkt, named errors, warm
+starts, reset) and solve_batch, against Solver.solve and the reference optimum."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gfobench
+from gfobench import GraspController, InvalidProblem, solve_batch
+from gfobench.problems.generators import generate
+from gfobench.problems.trajectory import Trajectory, trajectory
+
+SIX = np.array([(0.0, v) for v in np.linspace(-2.9, 2.6, 6)])
+
+
+@pytest.mark.parametrize("start", [None, SIX])
+def test_controller_steps_agree_with_the_reference_along_the_trajectory(start):
+    traj = trajectory() if start is None else Trajectory(start=start, mass=1.2)
+    hand = GraspController(["PCWF"] * traj.start.shape[0], 0.5)
+    assert hand.fast
+    for step in range(0, 8001, 400):
+        P, N, T = traj.contact_arrays(step)
+        out = hand.step(P, N, traj.wrench, T)
+        p = traj.problem(step)
+        ref = gfobench.reference_optimum(p)
+        assert out.status == "optimal", out.message
+        assert out.objective - ref.phi <= 1e-5 * max(1.0, abs(ref.phi))
+        np.testing.assert_allclose(out.forces, p.forces_world(out.x), atol=1e-12)
+        assert gfobench.verify(p, out.result, ref, tol=1e-6).verified
+
+
+def test_controller_warm_start_and_reset():
+    traj = trajectory()
+    hand = GraspController(["PCWF"] * 3, 0.5)
+    P, N, T = traj.contact_arrays(100)
+    cold = hand.step(P, N, traj.wrench, T)
+    warm = hand.step(*traj.contact_arrays(101)[:2], traj.wrench, traj.contact_arrays(101)[2])
+    assert warm.iterations < cold.iterations
+    hand.reset()
+    again = hand.step(P, N, traj.wrench, T)
+    assert again.iterations == cold.iterations
+
+
+def test_controller_names_the_contact_and_field_of_bad_input():
+    traj = trajectory()
+    hand = GraspController(["PCWF"] * 3, 0.5)
+    P, N, T = traj.contact_arrays(0)
+    N[1] = 0.0
+    with pytest.raises(InvalidProblem, match="contact 1: normal"):
+        hand.step(P, N, traj.wrench, T)
+    P[2, 0] = np.nan
+    with pytest.raises(InvalidProblem, match="contact 2: position"):
+        hand.step(P, traj.contact_arrays(0)[1], traj.wrench, T)
+    with pytest.raises(InvalidProblem, match="3 x 3"):
+        hand.step(P[:2], N[:2], traj.wrench)
+    with pytest.raises(InvalidProblem, match="wrench"):
+        hand.step(*traj.contact_arrays(0)[:2], [0, 0, np.inf, 0, 0, 0])
+    with pytest.raises(InvalidProblem, match="mu_torsion"):
+        GraspController(["SFCE"], 0.5)
+
+
+def test_controller_with_another_algorithm_uses_the_generic_path():
+    traj = trajectory()
+    hand = GraspController(["PCWF"] * 3, 0.5, algorithm="htl")
+    assert not hand.fast
+    out = hand.step(*traj.contact_arrays(10)[:2], traj.wrench, traj.contact_arrays(10)[2])
+    fast = GraspController(["PCWF"] * 3, 0.5).step(*traj.contact_arrays(10)[:2],
+                                                     traj.wrench, traj.contact_arrays(10)[2])
+    np.testing.assert_allclose(out.forces, fast.forces, rtol=1e-5, atol=1e-6)
+
+
+def test_solve_batch_equals_one_solve_per_grasp():
+    ps = generate("random", 25, 5) + generate("singular", 5, 5) + generate("infeasible", 5, 5)
+    b = solve_batch(ps)
+    assert len(b) == len(ps)
+    for i, p in enumerate(ps):
+        r = gfobench.solve(p, "maxdet-kkt", tol=1e-6)
+        assert b.status[i] == r.status
+        if r.x is not None:
+            np.testing.assert_allclose(b.x[i, :p.n], r.x, rtol=1e-9, atol=1e-9)
+            assert np.isnan(b.x[i, p.n:]).all()
+        else:
+            assert np.isnan(b.x[i]).all() and b.objective[i] == np.inf
+    other = solve_batch(ps[:4], algorithm="liu-li")
+    assert list(other.status) == ["optimal"] * 4
+
+
+def test_solve_batch_from_stacked_arrays_and_on_every_core():
+    traj = trajectory()
+    arr = [traj.contact_arrays(s) for s in range(0, 8001, 100)]
+    P, N, T = (np.stack([a[j] for a in arr]) for j in range(3))
+    F = np.tile(traj.wrench, (len(arr), 1))
+    serial = solve_batch(template=traj.problem(0), positions=P, normals=N, wrenches=F,
+                         tangents=T)
+    par = solve_batch(template=traj.problem(0), positions=P, normals=N, wrenches=F,
+                      tangents=T, parallel=True)
+    np.testing.assert_array_equal(serial.x, par.x)
+    assert (serial.status == "optimal").all()
+    p = traj.problem(4000)
+    assert serial.objective[40] == pytest.approx(gfobench.reference_optimum(p).phi, abs=1e-5)
+    with pytest.raises(InvalidProblem, match="template"):
+        solve_batch(positions=P, normals=N, wrenches=F)
