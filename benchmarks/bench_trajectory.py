@@ -21,7 +21,7 @@ def _trajectory(fingers: int) -> Trajectory:
 
 
 @pytest.mark.parametrize("fingers", [3, 6])
-@pytest.mark.parametrize("name", ["liu-li", "htl", "bhm-liqin"])
+@pytest.mark.parametrize("name", ["liu-li", "htl", "bhm-liqin", "maxdet-kkt"])
 def test_trajectory_step(benchmark, name, fingers):
     traj = _trajectory(fingers)
     solver = algorithms.get(name)
