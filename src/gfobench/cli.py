@@ -33,9 +33,21 @@ def _version() -> str:
     return f"gfobench {__version__}"
 
 
+def _compile_notice(command: str) -> None:
+    """Say once, before the first run compiles the numba kernels, that it will take a while."""
+    if command in ("list", "report", "compare", "export"):
+        return
+    from gfobench.kernels.cache import compiled
+
+    if not compiled():
+        print("gfobench: compiling the numba kernels (first run after an install or update; "
+              "about a minute, then cached)...", file=sys.stderr, flush=True)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    _compile_notice(args.command)
     try:
         # small dense problems: threaded BLAS only adds contention (and noise to timings)
         with single_threaded():

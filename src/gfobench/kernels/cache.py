@@ -47,3 +47,31 @@ def ensure_fresh(dispatcher) -> bool:
     except OSError:  # a read-only install: numba then caches elsewhere or not at all
         return False
     return True
+
+
+def ensure_fresh_dir(path: Path = HERE / "__pycache__") -> bool:
+    """``ensure_fresh`` for numba's default cache directory of this package (where
+    ``cache=True`` writes for a writable install); run when the package is imported."""
+    digest = sources_digest()
+    stamp = path / STAMP
+    try:
+        if stamp.read_text() == digest:
+            return False
+    except OSError:
+        pass
+    try:
+        for f in list(path.glob("*.nbi")) + list(path.glob("*.nbc")):
+            f.unlink(missing_ok=True)
+        path.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:
+        return False
+    return True
+
+
+def compiled(path: Path = HERE / "__pycache__") -> bool:
+    """True when numba's cache holds kernels compiled from the current sources."""
+    try:
+        return (path / STAMP).read_text() == sources_digest() and any(path.glob("*.nbi"))
+    except OSError:
+        return False
