@@ -16,7 +16,7 @@ LAYERS = [
     {"gfobench.problems", "gfobench.kernels"},
     {"gfobench.algorithms"},
     {"gfobench.realtime"},
-    {"gfobench.reference", "gfobench.verify", "gfobench.certificate"},
+    {"gfobench.reference", "gfobench.verify", "gfobench.certificate", "gfobench.reliability"},
     {"gfobench.bench"},
     {"gfobench.report"},
     {"gfobench.commands", "gfobench.cli"},

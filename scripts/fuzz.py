@@ -1,0 +1,127 @@
+#!/usr/bin/env python
+"""Reliability fuzz: adversarial grasps through every algorithm, each result judged
+independently (issue 10, items 2, 3 and 8).
+
+Usage::
+
+    PYTHONPATH=src python scripts/fuzz.py [-n 10000] [--seed 0] [-a liu-li -a htl ...]
+        [--time-limit 1.0] [--workers 2] [--kill-after 20] [--out results/fuzz]
+        [--start 0]
+
+- grasps: ``gfobench.problems.fuzz.fuzz_grasps`` (categories in its docstring), grasp i
+  of category i % 11, deterministic per (seed, i);
+- every solve runs in a worker process under a watchdog (``gfobench.reliability.pool``):
+  a solve still running after ``--kill-after`` seconds is killed and recorded as ``hang``,
+  its worker restarted; a solve over 2 s wall counts as a hang in the table either way;
+- every result is judged by ``gfobench.reliability.judge`` (balance relative to the
+  wrench, strict cone membership relative to the force scale, the gap in phi to
+  ``gfobench.reference_optimum`` for max-det algorithms; verdicts ``verified``, ``false
+  optimal``, ``false infeasible``, ...), and by ``gfobench.verify`` for comparison;
+- output: ``<out>/rows.parquet`` (one row per solve; rows.csv when pyarrow is missing),
+  ``<out>/table.md`` (algorithm x category) and ``<out>/worst.md``, the table printed.
+  Rows are checkpointed every 200 grasps, so a long run that is stopped keeps its rows.
+
+Reproduce one row's grasp: ``fuzz_grasp(seed, index)`` from ``gfobench.problems.fuzz``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+if str(SRC) not in sys.path:
+    sys.path.insert(0, str(SRC))
+
+import gfobench  # noqa: E402
+from gfobench.reliability import FuzzPool, frame, markdown, summarize, worst  # noqa: E402
+
+CHECKPOINT = 200  # grasps between writes of the rows
+
+
+def _args(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("-n", "--count", type=int, default=10_000, help="grasps (default 10000)")
+    ap.add_argument("--start", type=int, default=0, help="first grasp index (default 0)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("-a", "--algorithm", action="append", dest="algorithms",
+                    help="an algorithm (repeat; default: all of gfobench.available())")
+    ap.add_argument("--time-limit", type=float, default=1.0, help="per solve [s] (default 1)")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--kill-after", type=float, default=20.0,
+                    help="a solve running this long is killed as a hang [s] (default 20)")
+    ap.add_argument("--out", type=Path, default=Path("results/fuzz"))
+    return ap.parse_args(argv)
+
+
+def _write(rows: list[dict], out: Path) -> Path:
+    df = frame(rows)
+    try:
+        path = out / "rows.parquet"
+        df.to_parquet(path.with_suffix(".tmp"), index=False)
+    except ImportError:
+        path = out / "rows.csv"
+        df.to_csv(path.with_suffix(".tmp"), index=False)
+    path.with_suffix(".tmp").replace(path)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _args(argv)
+    algorithms = args.algorithms or gfobench.available()
+    unknown = sorted(set(algorithms) - set(gfobench.available()))
+    if unknown:
+        print(f"unknown algorithm(s): {', '.join(unknown)}", file=sys.stderr)
+        return 2
+    args.out.mkdir(parents=True, exist_ok=True)
+    indices = range(args.start, args.start + args.count)
+    rows: list[dict] = []
+    t0 = time.monotonic()
+    pool = FuzzPool(args.seed, algorithms, args.time_limit, args.workers, args.kill_after)
+
+    def progress(done: int) -> None:
+        if done % 50 == 0 or done == args.count:
+            el = time.monotonic() - t0
+            eta = el / done * (args.count - done)
+            print(f"{done}/{args.count} grasps, {len(rows)} solves, {el:.0f} s, "
+                  f"eta {eta:.0f} s, worker restarts {pool.restarts}", file=sys.stderr,
+                  flush=True)
+        if done % CHECKPOINT == 0:
+            _write(rows, args.out)
+
+    for row in pool.run(indices, on_grasp=progress):
+        rows.append(row)
+    elapsed = time.monotonic() - t0
+    path = _write(rows, args.out)
+    df = frame(rows)
+    table = summarize(df)
+    text = markdown(table)
+    (args.out / "table.md").write_text(
+        f"# Fuzz reliability: {args.count} grasps (seed {args.seed}, from {args.start}), "
+        f"time_limit {args.time_limit} s\n\n{text}\n")
+    worst_cases = worst(df)
+    lines = []
+    for alg, cases in worst_cases.items():
+        lines.append(f"## {alg}\n")
+        lines.extend(f"- {c}" for c in cases)
+        lines.append("")
+    (args.out / "worst.md").write_text("# Worst cases per algorithm\n\n" + "\n".join(lines))
+    (args.out / "run.json").write_text(json.dumps({
+        "count": args.count, "start": args.start, "seed": args.seed,
+        "algorithms": algorithms, "time_limit": args.time_limit, "workers": args.workers,
+        "kill_after": args.kill_after, "elapsed_s": elapsed, "rows": len(rows),
+        "worker_restarts": pool.restarts, "command": " ".join(sys.argv)}, indent=1))
+    print(text + "\n")
+    print(markdown(summarize(df, by_category=False)))
+    print(f"\nper category: {args.out / 'table.md'}; worst cases: {args.out / 'worst.md'}; "
+          f"rows: {path}; {len(rows)} solves in {elapsed:.0f} s, "
+          f"{pool.restarts} worker restarts")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,267 @@
+"""The fuzz run: grasps solved in worker processes under a watchdog, every solve judged.
+
+A task is one grasp (seed, index) and a list of algorithms.  Its worker regenerates the
+grasp (``fuzz_grasp``), computes the reference once, then solves and judges it with every
+algorithm in turn, telling the parent before each phase starts.  A phase that overruns its
+hard limit (``kill_after`` for a solve, ``reference_kill_after`` for the reference) gets its
+worker killed and restarted: the solve is recorded as ``hang`` (a died worker: ``crashed``),
+the reference as "no reference", and the grasp's remaining algorithms go to the next free
+worker.  So a foreign solver hanging inside one call costs at most ``kill_after`` seconds
+and never a row.
+
+Workers import every solver, limit every BLAS/OpenMP pool to one thread
+(``gfobench.threads.limit_threads``, after the solvers and their libraries are loaded) and
+warm every solver up (numba caches, cvxpy problems) before they take a task, so a first
+solve is not taken for a hang.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import time
+import warnings
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import lru_cache
+from multiprocessing.connection import Connection, wait
+from typing import Any
+
+from gfobench.algorithms import get as get_solver
+from gfobench.problems.fuzz import fuzz_grasp
+from gfobench.problems.paper import example1
+from gfobench.problems.problem import GraspProblem
+from gfobench.reliability.judge import (
+    ReferenceInfo,
+    failure_row,
+    grasp_fields,
+    judge,
+    reference_fields,
+    reference_info,
+)
+
+KILL_AFTER = 20.0  # s: a solve still running then is killed (a hang)
+REFERENCE_KILL_AFTER = 120.0  # s: the same for the reference
+STARTUP_S = 300.0  # s: a worker not ready by then is restarted
+MAX_RESTARTS = 200  # more restarts than this (plus one per 10 grasps) end the run
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+               "NUMBA_NUM_THREADS")
+
+Task = tuple[int, tuple[str, ...], ReferenceInfo | None]  # index, algorithms, reference
+
+
+@lru_cache(maxsize=8)
+def _grasp(seed: int, index: int) -> tuple[str, GraspProblem]:
+    return fuzz_grasp(seed, index)
+
+
+def solve_and_judge(problem: GraspProblem, solver: Any, ref: ReferenceInfo,
+                    time_limit: float | None) -> dict[str, Any]:
+    """Solve with ``solver`` (a Solver instance) and judge the result."""
+    t0 = time.perf_counter()
+    try:
+        result = solver.solve(problem, time_limit=time_limit)
+    except Exception as exc:  # Solver.solve promises never to raise: that is tested here
+        return failure_row("exception", f"{type(exc).__name__}: {exc}",
+                           time.perf_counter() - t0)
+    wall = time.perf_counter() - t0
+    try:
+        return judge(problem, result, ref, wall)
+    except Exception as exc:  # a fault of the judge, not of the solver
+        return {"status": str(result.status.value), "wall_s": wall, "verdict": "judge error",
+                "message": f"{type(exc).__name__}: {exc}"[:300], "hang": False}
+
+
+def make_solver(name: str) -> Any:
+    """The default solver factory: the registered algorithm, without iterate history."""
+    return get_solver(name, record=False)
+
+
+def _worker(conn: Connection, seed: int, algorithms: Sequence[str],
+            time_limit: float | None, factory: Callable[[str], Any]) -> None:
+    """A worker process: warm up, then run tasks until it receives None."""
+    warnings.simplefilter("ignore")  # cvxpy's and the solvers' warnings: the rows say it
+    solvers = {a: factory(a) for a in algorithms}
+    from gfobench.threads import limit_threads
+
+    limit_threads()
+    warm = example1()
+    for s in solvers.values():
+        s.solve(warm, time_limit=time_limit)
+    limit_threads()  # again: the warm-up loaded the conic solvers' OpenMP
+    conn.send(("ready", os.getpid()))
+    while (task := conn.recv()) is not None:
+        index, algs, ref = task
+        category, problem = _grasp(seed, index)
+        base = grasp_fields(index, category, problem) | {"seed": seed, "time_limit": time_limit}
+        if ref is None:
+            conn.send(("begin", "reference"))
+            ref = reference_info(problem)
+            conn.send(("reference", ref))
+        for a in algs:
+            conn.send(("begin", a))
+            row = solve_and_judge(problem, solvers[a], ref, time_limit)
+            conn.send(("row", base | {"algorithm": a} | reference_fields(ref) | row))
+        conn.send(("done",))
+
+
+@dataclass
+class _Slot:
+    """One worker process and the task it runs."""
+
+    process: Any = None
+    conn: Connection | None = None
+    ready: bool = False
+    started: float = 0.0
+    task: Task | None = None
+    phase: str = ""
+    phase_start: float = 0.0
+    ref: ReferenceInfo | None = None
+    done_algs: list[str] = field(default_factory=list)
+
+
+class FuzzPool:
+    """Worker processes under a watchdog; ``run`` yields the rows of every solve."""
+
+    def __init__(self, seed: int, algorithms: Sequence[str], time_limit: float | None,
+                 workers: int, kill_after: float = KILL_AFTER,
+                 reference_kill_after: float = REFERENCE_KILL_AFTER,
+                 factory: Callable[[str], Any] = make_solver) -> None:
+        """``factory(name)`` builds a solver in a worker (a module-level function: it is
+        pickled by name); the default builds the registered algorithm."""
+        self.seed, self.algorithms, self.time_limit = seed, tuple(algorithms), time_limit
+        self.factory = factory
+        self.kill_after, self.reference_kill_after = kill_after, reference_kill_after
+        self.ctx = mp.get_context("spawn")
+        for var in THREAD_VARS:
+            os.environ.setdefault(var, "1")
+        self.slots = [_Slot() for _ in range(max(1, workers))]
+        self.restarts = 0
+        self.completed = 0  # grasps with every algorithm's row
+        self.max_restarts = MAX_RESTARTS
+
+    def _start(self, slot: _Slot) -> None:
+        parent, child = self.ctx.Pipe()
+        slot.process = self.ctx.Process(target=_worker, daemon=True,
+                                        args=(child, self.seed, self.algorithms,
+                                              self.time_limit, self.factory))
+        slot.process.start()
+        child.close()
+        slot.conn, slot.ready, slot.started, slot.task = parent, False, time.monotonic(), None
+
+    def _kill(self, slot: _Slot) -> None:
+        if slot.process is not None and slot.process.is_alive():
+            slot.process.kill()
+        if slot.process is not None:
+            slot.process.join(5)
+        if slot.conn is not None:
+            slot.conn.close()
+        self.restarts += 1
+        if self.restarts > self.max_restarts:
+            raise RuntimeError(f"{self.restarts} worker restarts: the workers keep dying")
+        self._start(slot)
+
+    def _abort(self, slot: _Slot, status: str, pending: deque) -> list[dict[str, Any]]:
+        """The slot's phase never finished: its row (or reference), the rest requeued."""
+        assert slot.task is not None
+        index, algs, _ = slot.task
+        elapsed = time.monotonic() - slot.phase_start
+        rows: list[dict[str, Any]] = []
+        ref = slot.ref
+        rest = [a for a in algs if a not in slot.done_algs]
+        phase = slot.phase or ("reference" if ref is None else rest[0])
+        if phase == "reference":
+            ref = ReferenceInfo("no reference", None, f"reference {status} after "
+                                f"{elapsed:.1f} s", elapsed)
+        else:
+            assert ref is not None  # an algorithm runs only once its reference is known
+            category, problem = _grasp(self.seed, index)
+            rows.append(grasp_fields(index, category, problem)
+                        | {"seed": self.seed, "time_limit": self.time_limit,
+                           "algorithm": phase} | reference_fields(ref)
+                        | failure_row(status, f"{status}: no answer after {elapsed:.1f} s",
+                                      elapsed))
+            rest = [a for a in rest if a != phase]
+        if rest:
+            pending.appendleft((index, tuple(rest), ref))
+        else:
+            self.completed += 1
+        self._kill(slot)
+        return rows
+
+    def _receive(self, slot: _Slot, pending: deque) -> list[dict[str, Any]]:
+        try:
+            msg = slot.conn.recv()  # type: ignore[union-attr]
+        except (EOFError, OSError):
+            if slot.task is None:
+                self._kill(slot)
+                return []
+            return self._abort(slot, "crashed", pending)
+        kind = msg[0]
+        if kind == "ready":
+            slot.ready = True
+        elif kind == "begin":
+            slot.phase, slot.phase_start = msg[1], time.monotonic()
+        elif kind == "reference":
+            slot.ref = msg[1]
+        elif kind == "row":
+            slot.done_algs.append(msg[1]["algorithm"])
+            return [msg[1]]
+        elif kind == "done":
+            slot.task = None
+            self.completed += 1
+        return []
+
+    def _limit(self, slot: _Slot) -> float:
+        """The hard limit of the slot's phase: generating the grasp ("") and the reference
+        get ``reference_kill_after``, a solve ``kill_after``."""
+        return self.reference_kill_after if slot.phase in ("", "reference") else self.kill_after
+
+    def run(self, indices: Sequence[int],
+            on_grasp: Callable[[int], None] | None = None) -> Any:
+        """Yield one row per (grasp, algorithm); ``on_grasp(done)`` after each grasp."""
+        pending: deque[Task] = deque((int(i), self.algorithms, None) for i in indices)
+        self.max_restarts = MAX_RESTARTS + len(pending) // 10
+        for slot in self.slots:
+            self._start(slot)
+        try:
+            while pending or any(s.task is not None for s in self.slots):
+                for slot in self.slots:
+                    if slot.ready and slot.task is None and pending:
+                        slot.task = pending.popleft()
+                        slot.ref, slot.done_algs, slot.phase = slot.task[2], [], ""
+                        slot.phase_start = time.monotonic()
+                        slot.conn.send(slot.task)  # type: ignore[union-attr]
+                conns = [s.conn for s in self.slots if s.conn is not None]
+                for conn in wait(conns, timeout=0.2):
+                    slot = next(s for s in self.slots if s.conn is conn)
+                    before = self.completed
+                    yield from self._receive(slot, pending)
+                    if on_grasp is not None and self.completed > before:
+                        on_grasp(self.completed)
+                now = time.monotonic()
+                for slot in self.slots:
+                    if slot.task is not None and now - slot.phase_start > self._limit(slot):
+                        before = self.completed
+                        yield from self._abort(slot, "hang", pending)
+                        if on_grasp is not None and self.completed > before:
+                            on_grasp(self.completed)
+                    elif not slot.ready and now - slot.started > STARTUP_S:
+                        self._kill(slot)
+        finally:
+            self.close()
+
+    def close(self) -> None:
+        for slot in self.slots:
+            if slot.conn is not None and slot.process is not None and slot.process.is_alive():
+                try:
+                    slot.conn.send(None)
+                except OSError:
+                    pass
+            if slot.process is not None:
+                slot.process.join(2)
+                if slot.process.is_alive():
+                    slot.process.kill()
+                    slot.process.join(2)
+

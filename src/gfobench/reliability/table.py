@@ -1,0 +1,116 @@
+"""The reliability table (algorithm x category) and the worst cases, from the fuzz rows."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from typing import Any
+
+import pandas as pd
+
+#: columns of the table: name -> what it counts (over the rows of one algorithm/category)
+COLUMNS = {
+    "grasps": "solves",
+    "optimal": "status optimal (claimed)",
+    "verified": "optimal and verified",
+    "false_opt": "optimal claimed, a check fails",
+    "false_opt_verify_ok": "false optimal that gfobench.verify accepts",
+    "beats_ref": "optimal, balanced and in the cones, phi below phi* (reference suspect)",
+    "unconfirmed": "optimal, balanced and in the cones, no reference",
+    "infeasible": "status infeasible (correct, or own cones)",
+    "false_inf": "infeasible on a grasp with a reference optimum (exact cones)",
+    "other": "max_iter, time_limit, singular, failed",
+    "hangs": "wall time > 2 s",
+    "killed": "killed by the watchdog",
+    "crashed": "worker died",
+    "exceptions": "gfobench solve raised",
+    "late": "wall > 1.2 time_limit + 5 ms",
+}
+
+
+def frame(rows: Iterable[dict[str, Any]]) -> pd.DataFrame:
+    df = pd.DataFrame(list(rows))
+    for col, default in (("verify_ok", False), ("hang", False), ("time_limit", math.nan)):
+        if col not in df:
+            df[col] = default
+    return df
+
+
+def _counts(g: pd.DataFrame) -> dict[str, int]:
+    v = g["verdict"]
+    limit = pd.to_numeric(g["time_limit"], errors="coerce")
+    late = g["wall_s"] > 1.2 * limit + 0.005
+    return {
+        "grasps": len(g),
+        "optimal": int((g["status"] == "optimal").sum()),
+        "verified": int((v == "verified").sum()),
+        "false_opt": int((v == "false optimal").sum()),
+        "false_opt_verify_ok": int(((v == "false optimal") & g["verify_ok"].eq(True)).sum()),
+        "beats_ref": int((v == "beats reference").sum()),
+        "unconfirmed": int((v == "unconfirmed").sum()),
+        "infeasible": int(v.isin(["infeasible", "infeasible (own cones)"]).sum()),
+        "false_inf": int((v == "false infeasible").sum()),
+        "other": int((v == "other").sum()),
+        "hangs": int(g["hang"].eq(True).sum()),
+        "killed": int((v == "hang").sum()),
+        "crashed": int((v == "crashed").sum()),
+        "exceptions": int((v == "exception").sum()),
+        "late": int(late.sum()),
+    }
+
+
+def summarize(df: pd.DataFrame, by_category: bool = True) -> pd.DataFrame:
+    """One row per (algorithm, category), and per algorithm over all categories ("all")."""
+    out = []
+    for alg, g in df.groupby("algorithm", sort=False):
+        if by_category:
+            for cat, gc in g.groupby("category", sort=True):
+                out.append({"algorithm": alg, "category": cat} | _counts(gc))
+        out.append({"algorithm": alg, "category": "all"} | _counts(g))
+    return pd.DataFrame(out, columns=["algorithm", "category", *COLUMNS])
+
+
+def markdown(table: pd.DataFrame) -> str:
+    """A GitHub table (no extra dependency)."""
+    cols = list(table.columns)
+    lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for row in table.itertuples(index=False):
+        lines.append("| " + " | ".join(str(v) for v in row) + " |")
+    return "\n".join(lines)
+
+
+def _describe(r: pd.Series) -> str:
+    parts = [f"{r['category']} #{r['index']} ({r['k']} contacts {r['models']}, "
+             f"|f_o| = {r['wrench_norm']:.3g} N, size {r['size']:.3g} m, "
+             f"mu_min {r['mu_min']:.3g}, rank G {r['rank_G']})",
+             f"{r['verdict']}" + (f" [{r['failed']}]" if r.get("failed") else ""),
+             f"status {r['status']}", f"reference {r['reference']}"]
+    for key, fmt in (("balance_rel", "balance {:.3g} x |f_o|"), ("cone_rel", "lambda_min/diag "
+                     "{:.3g}"), ("gap", "phi - phi* = {:.4g}"), ("phi_star", "phi* = {:.6g}"),
+                     ("wall_s", "{:.3g} s")):
+        val = r.get(key)
+        if val is not None and not (isinstance(val, float) and math.isnan(val)):
+            parts.append(fmt.format(val))
+    msg = r.get("message")
+    if isinstance(msg, str) and msg:
+        parts.append(f"message {msg[:120]!r}")
+    return "; ".join(parts)
+
+
+def worst(df: pd.DataFrame, per_algorithm: int = 5) -> dict[str, list[str]]:
+    """Per algorithm the worst false optimal (by how far a check is exceeded), then false
+    infeasible and hangs (longest first)."""
+    out: dict[str, list[str]] = {}
+    bad = df[df["verdict"].isin(["false optimal", "false infeasible", "hang", "crashed",
+                                 "exception"])].copy()
+    if bad.empty:
+        return out
+    rank = {"false optimal": 0, "hang": 1, "crashed": 1, "exception": 1, "false infeasible": 2}
+    bad["_rank"] = bad["verdict"].map(rank)
+    bad["_excess"] = pd.to_numeric(bad.get("excess"), errors="coerce").fillna(0.0)
+    for alg, g in bad.groupby("algorithm", sort=False):
+        g = g.sort_values(["_rank", "_excess", "wall_s"], ascending=[True, False, False])
+        # one example per (verdict, category, failed checks) first, so the list is varied
+        g = g.drop_duplicates(["verdict", "category", "failed"]).head(per_algorithm)
+        out[str(alg)] = [_describe(r) for _, r in g.iterrows()]
+    return out
