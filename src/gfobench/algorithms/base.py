@@ -213,6 +213,9 @@ class Solver(ABC):
     #: the largest grasp the benchmark runs it on (None: any); for methods whose cost grows
     #: so fast that larger grasps only measure that (BHM's dense vec(Q) projection)
     max_contacts: ClassVar[int | None] = None
+    #: timed repetitions the benchmark runs at most (None: the grid's ``repeat``): fixed per
+    #: algorithm, so the rows of a grid never depend on how long a solve took
+    max_repeat: ClassVar[int | None] = None
 
     def __init__(self, **options: Any) -> None:
         declared = {o.name: o for o in self.declared_options()}

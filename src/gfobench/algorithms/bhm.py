@@ -67,6 +67,7 @@ class BHM(Solver):
     default_tol = 1e-11
     default_max_iter = 5000
     max_contacts: ClassVar[int | None] = 12  # (B B^T) has ~ (3k)^2 rows: O(k^6)
+    max_repeat: ClassVar[int | None] = 3
     OPTIONS: ClassVar[tuple[Option, ...]] = (
         Option("barrier", str, "logdet", "logdet: Tr(Wp Q) - log det Q (max-det optimum); "
                "inverse: Tr(Wp Q + Wi Q^-1) (eq. (9), its own optimum)", choices=BARRIERS),
@@ -142,6 +143,8 @@ PAPER_OPTIONS: tuple[Option, ...] = (
 class BHMPaper(BHM):
     """BHM as printed: the flow (12) with the inverse barrier and a fixed step alpha."""
 
+    max_repeat = 1  # thousands of fixed steps: one timed solve per problem
+    max_contacts = 8
     name = "bhm-paper"
     description = "BHM as printed: flow (12), inverse barrier, fixed alpha, full projection"
     variant = ("inverse barrier Tr(Wp Q + Q^-1) (9), its own optimum; flow (12) with a fixed "

@@ -50,3 +50,5 @@ class BHMLiQinPaper(BHMLiQin):
     variant = ("inverse barrier Tr(Wp Q + Q^-1) (9); flow (12) with a fixed alpha from the "
                "start point (as printed); Li-Qin projection; start: Liu-Li initial point")
     OPTIONS = PAPER_OPTIONS
+    max_repeat = 1  # thousands of fixed steps: one timed solve per problem
+    max_contacts = 8

@@ -176,6 +176,7 @@ class CvxpySCS(_CvxpyMaxdet):
     description = "max-det problem via cvxpy log_det (Parameters, built once) solved by SCS"
     variant = "max-det (15) in x; cvxpy log_det, SCS (first order); cold"
     solver = cp.SCS
+    max_repeat = 3
     default_tol = 1e-6
     default_max_iter = 100_000
     stopping = ("SCS eps_abs = min(tol, 1e-7), eps_rel = eps_abs/100 (one tolerance for "

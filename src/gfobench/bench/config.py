@@ -34,7 +34,7 @@ class RunConfig:
     #: trajectory experiment: Table I's control period [s] (the paper's 70 ms loop; the
     #: 1 kHz loop is always run beside it) and the wall-time cap of one pass [s]
     control_period_s: float = 0.070
-    trajectory_cap_s: float = 20.0
+    trajectory_cap_s: float = 8.0
     time_limit_cap: float | None = None  # caps every setting's time limit (--quick)
     quick: bool = False
     #: the user's problem files or directories of them (``--problems``): the set "user"

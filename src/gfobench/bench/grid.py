@@ -163,16 +163,23 @@ def runs_on(algorithm: str, case: Case) -> bool:
     return limit is None or case.problem.k <= limit
 
 
+def repeats(algorithm: str, repeat: int) -> int:
+    """The grid's repetitions for an algorithm (capped by its declared ``max_repeat``)."""
+    cap = algorithms.solver_class(algorithm).max_repeat
+    return repeat if cap is None else min(repeat, cap)
+
+
 def grid_tasks(cases: Sequence[Case], algs: Sequence[str], settings: Sequence[Setting],
                repeat: int, done: set[tuple]) -> list[Task]:
     """(algorithm, setting, case, repetitions still to measure), algorithm-major."""
     tasks = []
     for a in algs:
+        reps = repeats(a, repeat)
         for s in settings:
             for c in cases:
                 if not runs_on(a, c):
                     continue
-                todo = [r for r in range(repeat)
+                todo = [r for r in range(reps)
                         if (c.name, c.set, a, s.name, r) not in done]
                 if todo:
                     tasks.append((a, s, c, todo))
@@ -181,7 +188,7 @@ def grid_tasks(cases: Sequence[Case], algs: Sequence[str], settings: Sequence[Se
 
 def grid_keys(config: RunConfig, cases: Sequence[Case], algs: Sequence[str]) -> set[tuple]:
     return {(c.name, c.set, a, s, r) for a in algs for s in config.settings for c in cases
-            if runs_on(a, c) for r in range(config.repeat)}
+            if runs_on(a, c) for r in range(repeats(a, config.repeat))}
 
 
 def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],

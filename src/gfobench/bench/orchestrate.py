@@ -82,7 +82,7 @@ def algorithm_info(name: str) -> dict:
             "maxdet": bool(solver.maxdet), "strict": bool(solver.strict),
             "exact_cones": bool(solver.exact_cones), "warm_start": str(cls.warm_start),
             "default_max_iter": int(cls.default_max_iter),
-            "max_contacts": cls.max_contacts}
+            "max_contacts": cls.max_contacts, "max_repeat": cls.max_repeat}
 
 
 def make_solver(name: str) -> Solver:

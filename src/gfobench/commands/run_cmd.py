@@ -44,7 +44,7 @@ def add_parser(subparsers) -> None:
                    help="Table I's control period along the trajectory (default 0.07, the "
                         "paper's; a 1 kHz table is always made beside it)")
     p.add_argument("--trajectory-cap", type=float, metavar="SECONDS",
-                   help="wall time after which one trajectory pass is cut (default 20, "
+                   help="wall time after which one trajectory pass is cut (default 8, "
                         "quick 0.5)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=handle)
