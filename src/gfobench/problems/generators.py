@@ -216,12 +216,33 @@ def generate(set_name: str, count: int | None = None, seed: int = 0,
         traj = trajectory()
         steps = np.unique(np.linspace(0, len(traj) - 1, count).round().astype(int))
         return [traj.problem(int(s)) for s in steps] if count else []
-    if set_name == "scaling":
-        fingers = SCALING_CONTACTS
     if set_name == "near-singular":
         bases = [singular_grasp(rng_for(seed, set_name, i), (3, 4)[i % 2],
                                 problem_name("singular", (3, 4)[i % 2], i)) for i in range(count)]
         return near_singular_set(bases)
+    fingers = _set_fingers(set_name, fingers)
+    return [_indexed(set_name, i, seed, fingers) for i in range(count)]
+
+
+#: the sets whose problems are drawn one by one: problem i alone is ``generate_one``
+INDEXED_SETS = ("random", "singular", "infeasible", "scaling")
+
+
+def generate_one(set_name: str, index: int, seed: int = 0,
+                 fingers: Sequence[int] = FINGERS) -> GraspProblem:
+    """Problem ``index`` of ``generate(set_name, count, seed, fingers)`` (any count above
+    ``index``), drawn alone: e.g. on a worker of a distributed run."""
+    if set_name not in INDEXED_SETS:
+        raise GfobenchError(f"{set_name}: not drawn problem by problem; one of "
+                            f"{', '.join(INDEXED_SETS)}")
+    if index < 0:
+        raise GfobenchError(f"index must be >= 0, got {index}")
+    return _indexed(set_name, int(index), seed, _set_fingers(set_name, fingers))
+
+
+def _set_fingers(set_name: str, fingers: Sequence[int]) -> tuple[int, ...]:
+    if set_name == "scaling":
+        fingers = SCALING_CONTACTS
     fingers = tuple(int(k) for k in fingers)
     low = 3 if set_name == "singular" else 2
     if set_name == "singular":  # 2-finger counts are dropped: singular grasps have 3 or more
@@ -229,14 +250,14 @@ def generate(set_name: str, count: int | None = None, seed: int = 0,
     if not fingers or not all(low <= k <= MAX_CONTACTS for k in fingers):
         raise GfobenchError(f"{set_name}: fingers must be in {low}..{MAX_CONTACTS}, "
                             f"got {fingers}")
-    out = []
-    for i in range(count):
-        k = fingers[i % len(fingers)]
-        rng, name = rng_for(seed, set_name, i), problem_name(set_name, k, i)
-        if set_name in ("random", "scaling"):
-            out.append(random_grasp(rng, k, name))
-        elif set_name == "singular":
-            out.append(singular_grasp(rng, k, name))
-        else:
-            out.append(infeasible_grasp(rng, k, name, infeasible_kind(k, i)))
-    return out
+    return fingers
+
+
+def _indexed(set_name: str, i: int, seed: int, fingers: tuple[int, ...]) -> GraspProblem:
+    k = fingers[i % len(fingers)]
+    rng, name = rng_for(seed, set_name, i), problem_name(set_name, k, i)
+    if set_name in ("random", "scaling"):
+        return random_grasp(rng, k, name)
+    if set_name == "singular":
+        return singular_grasp(rng, k, name)
+    return infeasible_grasp(rng, k, name, infeasible_kind(k, i))
