@@ -22,7 +22,7 @@ def _row(i: int = 0, **over) -> dict:
         "algorithm": "htl", "settings": "mid", "repetition": 0, "status": "optimal",
         "verified": True, "iterations": 5, "time_s": 1e-3, "setup_s": 0.0, "solve_s": 1e-3,
         "objective": 15.07, "gap": 1e-9, "balance_residual": 1e-12, "cone_margin": 0.1,
-        "seed": 0, "message": "", "harness_error": "",
+        "seed": 0, "message": "", "harness_error": "", "host": "h", "host_workers": 1,
     }
     row.update(over)
     return row
@@ -124,13 +124,15 @@ def test_rows_are_unique_per_key_newest_wins(tmp_path):
 
 
 def test_a_file_written_before_a_column_was_added_reads_with_its_default(tmp_path):
-    rows = [{k: v for k, v in _row(i).items() if k != "harness_error"} for i in range(2)]
+    added = ("harness_error", "host", "host_workers")
+    rows = [{k: v for k, v in _row(i).items() if k not in added} for i in range(2)]
     old = pa.Table.from_pylist(rows)
     pq.write_table(old, tmp_path / "results.parquet")
     t = storage.Table(tmp_path, RESULTS, create=False)
-    assert t.filled == ["harness_error"]
+    assert t.filled == list(added)
     df = t.frame()
     assert list(df.columns) == RESULTS.names and (df["harness_error"] == "").all()
+    assert (df["host"] == "").all() and (df["host_workers"] == 1).all()
     pq.write_table(old.append_column("other", pa.array([1, 2])), tmp_path / "results.parquet")
     with pytest.raises(Exception, match="does not match"):
         storage.Table(tmp_path, RESULTS, create=False)

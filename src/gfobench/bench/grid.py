@@ -12,8 +12,9 @@ fails or raises is a row with its status; the run goes on.
 from __future__ import annotations
 
 import hashlib
+import socket
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,6 +29,8 @@ from gfobench.problems.generators import SCALING_CONTACTS, generate
 from gfobench.problems.io import load_problems
 from gfobench.problems.problem import GraspProblem
 
+#: the machine a row was measured on
+HOST = socket.gethostname()
 #: (description, units of work done since the last call)
 Progress = Callable[[str, int], None]
 
@@ -96,24 +99,29 @@ def _user_cases(config: RunConfig) -> list[Case]:
     return cases
 
 
+def set_generation(config: RunConfig, set_name: str
+                   ) -> tuple[int | None, tuple[int, ...]] | None:
+    """The ``generate`` arguments (count, fingers) of a set of the grid; None: no problems."""
+    if set_name == "paper":
+        return None, ()
+    if set_name == "scaling":
+        return config.scaling_count * len(SCALING_CONTACTS), SCALING_CONTACTS
+    if set_name == "near-singular":
+        return config.near_singular_count, ()
+    fingers = set_fingers(set_name, config.fingers)
+    return (config.count * len(fingers), fingers) if fingers else None
+
+
 def build_cases(config: RunConfig) -> list[Case]:
     """The grid's problems: ``count`` per set and number of fingers (the paper set: both
     of the paper's grasps), and the user's problem files."""
     cases: list[Case] = _user_cases(config)
     for s in config.sets:
-        if s == "trajectory":
+        spec = None if s == "trajectory" else set_generation(config, s)
+        if spec is None:
             continue
-        if s == "paper":
-            problems = generate("paper", None, config.seed)
-        elif s == "scaling":
-            problems = generate(s, config.scaling_count * len(SCALING_CONTACTS), config.seed)
-        elif s == "near-singular":
-            problems = generate(s, config.near_singular_count, config.seed)
-        else:
-            fingers = set_fingers(s, config.fingers)
-            if not fingers:
-                continue
-            problems = generate(s, config.count * len(fingers), config.seed, fingers=fingers)
+        count, fingers = spec
+        problems = generate(s, count, config.seed, **({"fingers": fingers} if fingers else {}))
         seen: Counter = Counter()
         for p in problems:
             name = p.name if not seen[p.name] else f"{p.name}#{seen[p.name]}"
@@ -146,6 +154,8 @@ def result_row(case: Case, algorithm: str, setting: Setting, repetition: int,
         "seed": int(case.seed),
         "message": str(result.message)[:500],
         "harness_error": c.harness_error[:500],
+        "host": HOST,
+        "host_workers": 1,  # a distributed run sets the concurrent workers on its host
     }
 
 
@@ -179,26 +189,40 @@ def grid_keys(config: RunConfig, cases: Sequence[Case], algs: Sequence[str]) -> 
             if runs_on(a, c) for r in range(config.repeat)}
 
 
-def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
-             algs: Sequence[str], solvers: dict[str, Solver], refs: ReferenceCache, *,
-             progress: Progress | None = None, summary: RunSummary | None = None
-             ) -> RunSummary:
-    """Measure every missing row of the grid and add it to ``table``."""
-    summary = summary or RunSummary()
+def pending_tasks(config: RunConfig, table: storage.Table, cases: Sequence[Case],
+                  algs: Sequence[str], summary: RunSummary) -> list[Task]:
+    """The grid's tasks not stored yet (``--rerun``: the grid's rows discarded first)."""
     settings = [config.setting(s) for s in config.settings]
     keys = grid_keys(config, cases, algs)
     if config.rerun:
         table.discard(keys)
     tasks = grid_tasks(cases, algs, settings, config.repeat, table.keys())
     summary.skipped += len(table.keys() & keys)
-    for a, s, case, reps in tasks:
-        solver = solvers[a]
-        refs.get((case.set, case.name), case.problem)  # off every clock
-        case.problem.prepare()  # grasp data off the clock
-        for _ in range(config.warmup):
-            measure(solver, case.problem, s)
-        for r in reps:
-            row = result_row(case, a, s, r, measure(solver, case.problem, s), refs)
+    return tasks
+
+
+def task_rows(task: Task, solver: Solver, refs: ReferenceCache, warmup: int
+              ) -> Iterator[dict]:
+    """The rows of one task, one by one: the reference and the grasp data off every clock,
+    ``warmup`` solves not recorded, then one timed solve per repetition."""
+    a, s, case, reps = task
+    refs.get((case.set, case.name), case.problem)  # off every clock
+    case.problem.prepare()  # grasp data off the clock
+    for _ in range(warmup):
+        measure(solver, case.problem, s)
+    for r in reps:
+        yield result_row(case, a, s, r, measure(solver, case.problem, s), refs)
+
+
+def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
+             algs: Sequence[str], solvers: dict[str, Solver], refs: ReferenceCache, *,
+             progress: Progress | None = None, summary: RunSummary | None = None
+             ) -> RunSummary:
+    """Measure every missing row of the grid and add it to ``table``."""
+    summary = summary or RunSummary()
+    for task in pending_tasks(config, table, cases, algs, summary):
+        a, s, case, _ = task
+        for row in task_rows(task, solvers[a], refs, config.warmup):
             table.add([row])  # journaled at once: a kill loses no measured row
             summary.rows += 1
             summary.statuses.setdefault(a, Counter())[row["status"]] += 1

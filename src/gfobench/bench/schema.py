@@ -162,9 +162,12 @@ RESULTS = Schema(
         ("seed", "int64"),  # base seed of the problem set
         ("message", "string"),  # the solver's message (why it stopped)
         ("harness_error", "string"),  # a verifier/reference crash ("" if none): not the solver's
+        ("host", "string"),  # hostname of the machine that measured the row ("": unknown)
+        ("host_workers", "int64"),  # workers measuring concurrently on that host (serial: 1)
     ),
     key=("problem", "set", "algorithm", "settings", "repetition"),
-    defaults={"harness_error": ""},
+    #: files from before a column: unknown host; runs were serial then (one worker)
+    defaults={"harness_error": "", "host": "", "host_workers": 1},
 )
 
 TRAJECTORY = Schema(
