@@ -37,6 +37,17 @@ class RunConfig:
     quick: bool = False
     #: the user's problem files or directories of them (``--problems``): the set "user"
     problems: tuple[str, ...] = ()
+    #: the grid on dask.distributed (``gfobench.bench.distributed``): a LocalCluster of
+    #: this many single-threaded worker processes, or the cluster at ``scheduler``; 0 and
+    #: None: serial, in this process.  Not part of the run key (a run resumes with others)
+    workers: int = 0
+    scheduler: str | None = None
+    #: a distributed task holds at least this many (estimated) seconds of solves
+    chunk_s: float = 0.5
+
+    @property
+    def distributed(self) -> bool:
+        return bool(self.workers) or self.scheduler is not None
 
     def setting(self, name: str) -> Setting:
         """The tolerance setting as this run uses it."""

@@ -12,7 +12,7 @@ from typing import Protocol
 
 from gfobench import algorithms
 from gfobench.algorithms.base import Solver
-from gfobench.bench import storage
+from gfobench.bench import distributed, storage
 from gfobench.bench.config import ALL_SETS, RunConfig
 from gfobench.bench.convergence import collect_convergence
 from gfobench.bench.grid import (
@@ -92,6 +92,8 @@ def run(config: RunConfig, *, argv: Sequence[str] | None = None,
             raise GfobenchError(f"unknown problem set {s!r}; choose from {', '.join(ALL_SETS)}")
     for s in config.settings:
         config.setting(s)
+    if config.distributed:
+        distributed.require()  # before anything is written
     algs = resolve_algorithms(config.algorithms)
     out = Path(config.out)
     solvers = {a: make_solver(a) for a in algs}  # every solver library loaded now ...
@@ -127,8 +129,9 @@ def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
         total = count_grid_solves(config, cases, algs, table) + (
             plan.pending_steps if plan else 0)
         progress.start(max(total, 1))
-        run_grid(config, table, cases, algs, solvers, refs, progress=progress.update,
-                 summary=summary)
+        grid = distributed.run_grid if config.distributed else run_grid  # trajectory: serial
+        grid(config, table, cases, algs, solvers, refs, progress=progress.update,
+             summary=summary)
         table.flush()
         if plan is not None:
             summary.trajectory_rows = run_trajectory(plan, solvers, refs,

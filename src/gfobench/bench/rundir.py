@@ -19,8 +19,9 @@ from typing import IO, Any
 from gfobench.bench.metadata import METADATA, read_metadata
 from gfobench.errors import GfobenchError, RunDirError
 
-#: RunConfig fields that do not change what a run measures
-NOT_IN_KEY = ("out", "rerun")
+#: RunConfig fields that do not change what a run measures (where it runs: a run resumes
+#: with another number of workers or on another cluster)
+NOT_IN_KEY = ("out", "rerun", "workers", "scheduler", "chunk_s")
 LOCK = ".lock"
 
 

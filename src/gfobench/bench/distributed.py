@@ -1,0 +1,277 @@
+"""The grid on dask.distributed: ``gfobench run --workers N`` (a ``LocalCluster`` of N
+single-threaded worker processes) or ``--scheduler ADDRESS`` (an existing cluster).
+
+The client (this process) builds the grid's cases and keys as the serial run does, skips
+the rows the table holds, probes the algorithms' costs and cuts the jobs into chunks
+(``gfobench.bench.chunks``: the rule is there), submits them and adds the rows of every
+finished chunk to the same journaled table (``Table.add``) as they come back
+(``as_completed``): same resume key, same journal, same parquet snapshot.  A run killed at
+any point loses at most the chunks in flight and resumes, with any number of workers or
+serially, without a row lost or duplicated; a worker that dies has its chunk run again
+elsewhere by dask.
+
+A worker draws each problem again from (seed, set, index), keeps per thread one solver per
+algorithm (their off-line caches live across tasks) and one reference cache, and measures
+a job exactly as the serial grid does (``grid.task_rows``), with BLAS single-threaded.
+Each row records the worker's hostname (``host``) and the threads of every worker on that
+host when the chunk was submitted (``host_workers``); the run metadata records each host's
+cores (``hosts``), so the report can tell oversubscribed timings.  dask is imported only
+here and only when a distributed run is asked for (``pip install "gfobench[dask]"``).
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import socket
+import threading
+import time
+import uuid
+from collections import Counter, OrderedDict
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from gfobench import algorithms
+from gfobench.algorithms.base import Solver
+from gfobench.bench import storage
+from gfobench.bench.chunks import CaseRef, Chunk, case_refs, draw, make_chunks, probe
+from gfobench.bench.config import RunConfig
+from gfobench.bench.grid import Case, Progress, RunSummary, pending_tasks, task_rows
+from gfobench.bench.measure import ReferenceCache
+from gfobench.bench.metadata import update_last_run
+from gfobench.errors import GfobenchError
+from gfobench.threads import limit_threads
+from gfobench.version import __version__
+
+MISSING = ('--workers and --scheduler need dask.distributed, which is not installed: '
+           'pip install "gfobench[dask]"')
+#: per thread, at most this many problems kept drawn, references kept computed
+_MAX_CASES, _MAX_REFERENCES = 64, 10_000
+_ENV = {k: "1" for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                         "NUMBA_NUM_THREADS")}
+
+
+def require() -> Any:
+    """The ``distributed`` module, or a one-line GfobenchError saying how to install it."""
+    try:
+        import distributed
+    except ImportError:
+        raise GfobenchError(MISSING) from None
+    return distributed
+
+
+# -- hosts ---------------------------------------------------------------------------------
+def physical_cores() -> int:
+    """Physical cores of this machine (``/proc/cpuinfo``, else psutil, else logical CPUs)."""
+    try:
+        cores, phys = set(), "0"
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            key, _, value = line.partition(":")
+            if key.strip() == "physical id":
+                phys = value.strip()
+            elif key.strip() == "core id":
+                cores.add((phys, value.strip()))
+        if cores:
+            return len(cores)
+    except OSError:
+        pass
+    try:
+        import psutil
+
+        return int(psutil.cpu_count(logical=False) or os.cpu_count() or 1)
+    except ImportError:
+        return os.cpu_count() or 1
+
+
+def host_info() -> dict:
+    """What the report needs about the host a worker runs on."""
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        usable = os.cpu_count() or 1
+    return {"host": socket.gethostname(), "physical_cores": physical_cores(),
+            "logical_cpus": os.cpu_count(), "usable_cpus": usable, "gfobench": __version__}
+
+
+# -- the worker side -----------------------------------------------------------------------
+class _WorkerState:
+    """One thread's solvers, drawn problems and reference optima, kept across tasks."""
+
+    def __init__(self) -> None:
+        self.solvers: dict[str, Solver] = {}
+        self.refs = ReferenceCache()
+        self.cases: OrderedDict[CaseRef, Case] = OrderedDict()
+        self.n_refs = 0
+
+    def solver(self, name: str) -> Solver:
+        s = self.solvers.get(name)
+        if s is None:
+            s = self.solvers[name] = algorithms.get(name, record=False)
+            limit_threads()  # after its libraries are loaded, so the limit reaches them
+        return s
+
+    def case(self, ref: CaseRef) -> Case:
+        c = self.cases.get(ref)
+        if c is None:
+            c = self.cases[ref] = draw(ref)
+            self.n_refs += 1
+            if len(self.cases) > _MAX_CASES:
+                self.cases.popitem(last=False)
+            if self.n_refs > _MAX_REFERENCES:
+                self.refs, self.n_refs = ReferenceCache(), 0
+        else:
+            self.cases.move_to_end(ref)
+        return c
+
+
+_local = threading.local()
+
+
+def _state() -> _WorkerState:
+    st = getattr(_local, "state", None)
+    if st is None:
+        st = _local.state = _WorkerState()
+    return st
+
+
+def _worker_ip() -> str:
+    try:
+        from distributed import get_worker
+        from distributed.comm import get_address_host
+
+        return str(get_address_host(get_worker().address))
+    except (ImportError, ValueError):
+        return ""
+
+
+def run_chunk(chunk: Chunk, warmup: int, host_workers: Mapping[str, int]) -> list[dict]:
+    """A dask task: measure a chunk's jobs; the rows."""
+    st = _state()
+    n = int(host_workers.get(_worker_ip(), 1))
+    rows = []
+    for job in chunk.jobs:
+        case = st.case(chunk.cases[job.case])
+        task = (job.algorithm, job.setting, case, list(job.reps))
+        for row in task_rows(task, st.solver(job.algorithm), st.refs, warmup):
+            row["host_workers"] = n
+            rows.append(row)
+    return rows
+
+
+# -- the client side -----------------------------------------------------------------------
+def _workers_per_host(client: Any) -> dict[str, int]:
+    """Host IP -> threads of every worker on it."""
+    out: Counter = Counter()
+    for w in client.scheduler_info(n_workers=-1)["workers"].values():
+        out[w["host"]] += int(w.get("nthreads", 1))
+    return dict(out)
+
+
+class _Session:
+    """A client on a new LocalCluster (``workers``) or on the cluster at ``scheduler``."""
+
+    def __init__(self, config: RunConfig) -> None:
+        self.config = config
+        self.cluster: Any = None
+        self.client: Any = None
+
+    def __enter__(self) -> Any:
+        dd = require()
+        cfg = self.config
+        try:
+            if cfg.scheduler is not None:
+                self.client = dd.Client(cfg.scheduler, timeout="20s")
+            else:
+                self.cluster = dd.LocalCluster(
+                    n_workers=cfg.workers, threads_per_worker=1, processes=True,
+                    dashboard_address=None, silence_logs=logging.ERROR, env=_ENV)
+                self.client = dd.Client(self.cluster)
+            self.client.wait_for_workers(1, timeout=120)
+        except (OSError, TimeoutError) as exc:
+            self.__exit__()
+            where = cfg.scheduler or f"a LocalCluster of {cfg.workers} workers"
+            raise GfobenchError(f"dask: cannot reach {where} ({exc})") from None
+        return self.client
+
+    def __exit__(self, *exc: object) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+
+def _hosts(client: Any) -> dict[str, dict]:
+    info = client.run(host_info)
+    hosts = {i["host"]: {k: v for k, v in i.items() if k != "host"} for i in info.values()}
+    other = sorted({i["gfobench"] for i in info.values()} - {__version__})
+    if other:
+        raise GfobenchError(f"dask workers run gfobench {', '.join(other)}, this client "
+                            f"{__version__}: install the same version on every worker")
+    return hosts
+
+
+def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
+             algs: Sequence[str], solvers: dict[str, Solver], refs: ReferenceCache, *,
+             progress: Progress | None = None, summary: RunSummary | None = None
+             ) -> RunSummary:
+    """``grid.run_grid`` on dask: every missing row of the grid measured on the workers
+    and added to ``table`` as its chunk finishes."""
+    summary = summary or RunSummary()
+    require()
+    tasks = pending_tasks(config, table, cases, algs, summary)
+    if not tasks:
+        return summary
+    settings = list(dict.fromkeys(t[1] for t in tasks))
+    est = probe(cases, algs, solvers, settings[len(settings) // 2])
+    with _Session(config) as client:
+        hosts = _hosts(client)
+        threads = sum(client.nthreads().values())
+        chunks = make_chunks(tasks, case_refs(config, cases), est, config.warmup, threads,
+                             config.chunk_s)
+        update_last_run(table.out, hosts=hosts, dask={
+            "scheduler": config.scheduler or "LocalCluster", "workers": len(client.nthreads()),
+            "threads": threads, "chunks": len(chunks),
+            "chunk_estimate_s": round(max(c.estimate_s for c in chunks), 3)})
+        _stream(client, chunks, config.warmup, table, summary, progress, threads)
+    return summary
+
+
+def _stream(client: Any, chunks: list[Chunk], warmup: int, table: storage.Table,
+            summary: RunSummary, progress: Progress | None, threads: int) -> None:
+    """Submit the chunks (a bounded window in flight) and store each one's rows."""
+    from distributed import as_completed
+    from distributed.scheduler import KilledWorker
+
+    todo = iter(chunks)
+    tag = uuid.uuid4().hex[:8]
+    per_host = _workers_per_host(client)
+    checked = time.monotonic()
+
+    def submit(i: int, chunk: Chunk) -> Any:
+        return client.submit(run_chunk, chunk, warmup, per_host, pure=False,
+                             key=f"gfobench-chunk-{tag}-{i:06d}")
+
+    window = max(2 * threads, 4)
+    ac = as_completed([submit(i, c) for i, c in zip(range(window), todo, strict=False)])
+    n = window
+    for fut in ac:
+        try:
+            rows = fut.result()
+        except KilledWorker as exc:
+            raise GfobenchError(f"dask: a chunk killed its workers again and again ({exc}); "
+                                "the rows measured so far are stored, run again to resume"
+                                ) from None
+        table.add(rows)  # journaled at once, with the serial run's key
+        for r in rows:
+            summary.rows += 1
+            summary.statuses.setdefault(r["algorithm"], Counter())[r["status"]] += 1
+        if progress and rows:
+            last = rows[-1]
+            progress(f"{last['algorithm']} [{last['settings']}] {last['set']}", len(rows))
+        if time.monotonic() - checked > 2.0:  # workers come and go
+            per_host, checked = _workers_per_host(client), time.monotonic()
+        nxt = next(todo, None)
+        if nxt is not None:
+            ac.add(submit(n, nxt))
+            n += 1
