@@ -43,6 +43,15 @@ def add_parser(subparsers) -> None:
     p.add_argument("--rerun", action="store_true", help="measure again rows already stored")
     p.add_argument("--trajectory-budget", type=float, metavar="SECONDS",
                    help="wall time per algorithm along the trajectory (default 12, quick 0.5)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="run the grid on a local dask cluster of N single-threaded worker "
+                        "processes (needs gfobench[dask]; default: serial, in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the grid on the dask cluster at ADDRESS (e.g. tcp://host:8786; "
+                        "its workers need this gfobench)")
+    p.add_argument("--chunk-seconds", type=float, metavar="S",
+                   help="with --workers/--scheduler: at least S estimated seconds of solves "
+                        "per dask task (default 0.5)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=handle)
 
@@ -122,10 +131,30 @@ def config_from_args(args):
             if value < 1:
                 raise UsageError(f"--{opt} must be >= 1, got {value}")
             cfg = replace(cfg, **{opt: value})
+    cfg = _where(cfg, args)
     if args.trajectory_budget is not None:
         if not args.trajectory_budget > 0:
             raise UsageError(f"--trajectory-budget must be > 0, got {args.trajectory_budget}")
         cfg = replace(cfg, trajectory_budget_s=args.trajectory_budget)
+    return cfg
+
+
+def _where(cfg, args):
+    """--workers / --scheduler / --chunk-seconds: where the grid runs (not the run key)."""
+    if args.workers is not None and args.scheduler is not None:
+        raise UsageError("--workers and --scheduler exclude each other")
+    if args.workers is not None:
+        if args.workers < 1:
+            raise UsageError(f"--workers must be >= 1, got {args.workers}")
+        cfg = replace(cfg, workers=args.workers)
+    if args.scheduler is not None:
+        if not args.scheduler.strip():
+            raise UsageError("--scheduler: an empty address")
+        cfg = replace(cfg, scheduler=args.scheduler.strip())
+    if args.chunk_seconds is not None:
+        if not args.chunk_seconds > 0:
+            raise UsageError(f"--chunk-seconds must be > 0, got {args.chunk_seconds}")
+        cfg = replace(cfg, chunk_s=args.chunk_seconds)
     return cfg
 
 
@@ -137,11 +166,13 @@ def command_line(args) -> list[str]:
             argv += [f"--{opt}", *getattr(args, opt)]
     if args.fingers != "2-6":
         argv += ["--fingers", args.fingers]
-    for opt in ("count", "repeat", "trajectory_budget"):
+    for opt in ("count", "repeat", "trajectory_budget", "workers", "chunk_seconds"):
         if getattr(args, opt) is not None:
             argv += [f"--{opt.replace('_', '-')}", f"{getattr(args, opt):g}"]
     if args.seed != 0:
         argv += ["--seed", str(args.seed)]
+    if args.scheduler is not None:
+        argv += ["--scheduler", args.scheduler]
     argv += ["--out", args.out or "runs/<date-time>"]
     argv += [f"--{f.replace('_', '-')}" for f in ("quick", "rerun", "no_progress")
              if getattr(args, f)]
@@ -157,6 +188,14 @@ def handle(args) -> int:
 
     cfg = config_from_args(args)
     argv = command_line(args)
+    if cfg.distributed:
+        from gfobench.bench.distributed import physical_cores, require
+
+        require()
+        if cfg.workers > physical_cores():
+            print(f"gfobench run: warning: {cfg.workers} workers on {physical_cores()} "
+                  "physical cores: timings are oversubscribed (the report says so)",
+                  file=sys.stderr)
     print(f"gfobench run: writing {cfg.out}/", file=sys.stderr, flush=True)
     with RichProgress(Console(stderr=True), enabled=not args.no_progress) as progress:
         summary = run(cfg, argv=argv, progress=progress)
