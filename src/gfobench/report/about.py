@@ -41,6 +41,9 @@ COLUMN_DOC = {
     "message": "the solver's own message",
     "harness_error": "a crash of the verifier or the reference optimum (empty when none): "
                      "the harness's fault, not the algorithm's",
+    "host": "hostname of the machine that measured the row (empty: not recorded)",
+    "host_workers": "workers measuring concurrently on that host (1: a serial run; with "
+                    "`--workers`/`--scheduler`: the threads of every dask worker there)",
 }
 
 
@@ -90,6 +93,12 @@ def metadata_section(data: Stored) -> str:
         f"Python {run.get('python', '?')}",
         "- Versions: " + ", ".join(f"{k} {v}" for k, v in versions.items() if v),
     ]
+    dask = run.get("dask")
+    if isinstance(dask, dict):
+        lines.append(f"- Grid on dask ({dask.get('scheduler', '?')}): {dask.get('workers', '?')} "
+                     f"workers, {dask.get('threads', '?')} threads, {dask.get('chunks', '?')} "
+                     "tasks" + ("; the trajectory experiment ran alone on the client"
+                                if run.get("trajectory") else ""))
     if len(data.runs) > 1:
         lines += ["", f"This directory holds {len(data.runs)} runs (resumed or extended); "
                   "rows measured earlier were kept:", ""]

@@ -12,6 +12,7 @@ from pathlib import Path
 from gfobench.report.about import columns_section, metadata_section, settings_section
 from gfobench.report.data import Stored, load
 from gfobench.report.figures import figures
+from gfobench.report.hosts import hosts_section
 from gfobench.report.results import finger_tables, status_tables, table_i, trajectory_section
 
 REPORT = "report.md"
@@ -30,6 +31,7 @@ def render(data: Stored, figs: Sequence[tuple[str, str]]) -> str:
     notes = "\n".join(f"> **Note:** {n}" for n in data.notes)
     sections = [
         "# gfobench report", "", intro, "", notes, "",
+        hosts_section(data), "",  # several hosts or loads: warnings, within-host ratios
         table_i(data) if len(data.trajectory) else "## Table I\n\nNo trajectory in this run.",
         "", trajectory_section(data),
         "", finger_tables(data),
