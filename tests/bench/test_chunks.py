@@ -64,7 +64,7 @@ def test_chunks_hold_every_job_once_problem_major_and_at_least_the_target():
     cfg = RunConfig(sets=("random", "scaling"), fingers=(3, 4), count=3, scaling_count=1,
                     algorithms=("htl", "bhm"), settings=("low", "mid"), repeat=2)
     cases, tasks = _tasks(cfg)
-    est = chunks.Probe(4, {"htl": 1e-3, "bhm": 4e-3}, 2e-3)
+    est = chunks.Probe(4, {"htl": 1e-3, "bhm": 4e-3}, {"htl": 8e-4, "bhm": 3e-3}, 2e-3)
     out = chunks.make_chunks(tasks, chunks.case_refs(cfg, cases), est, 1, 2, 0.05)
     jobs = [(c.cases[j.case].name, j.algorithm, j.setting.name, j.reps) for c in out
             for j in c.jobs]
@@ -74,6 +74,25 @@ def test_chunks_hold_every_job_once_problem_major_and_at_least_the_target():
     assert all(c.estimate_s >= 0.05 for c in out[:-1]) and len(out) > 4
     one = chunks.make_chunks(tasks, chunks.case_refs(cfg, cases), est, 1, 2, 1e3)
     assert len(one) == 1 and one[0].solves == sum(len(t[3]) for t in tasks)
+
+
+def test_the_planner_learns_from_the_rows_that_come_back():
+    cfg = RunConfig(sets=("random",), fingers=(3,), count=10, algorithms=("htl",),
+                    settings=("low", "mid"), repeat=2)
+    cases, tasks = _tasks(cfg)
+    est = chunks.Probe(3, {"htl": 1e-3}, {"htl": 1e-3}, 0.0)
+    planner = chunks.Planner(tasks, chunks.case_refs(cfg, cases), est, 1, 1, 0.02)
+    first = planner.next_chunk()
+    assert first is not None and len(first.jobs) == 7  # 7 x 3 ms: the 20 ms floor
+    left = planner.remaining_s()
+    planner.observe([{"algorithm": "htl", "time_s": 0.1, "fingers": 3}] * 50)  # 100x slower
+    assert planner.remaining_s() > 50 * left
+    second = planner.next_chunk()
+    assert second is not None and len(second.jobs) == 1  # now 1/16 of what remains
+    rest = []
+    while (c := planner.next_chunk()) is not None:
+        rest.append(c)
+    assert sum(len(c.jobs) for c in [first, second, *rest]) == len(tasks) == 20
 
 
 def test_the_chunk_target_rule():
@@ -91,7 +110,7 @@ def test_a_chunk_measures_what_the_serial_grid_measures():
     est = chunks.probe(cases, list(cfg.algorithms), solvers, cfg.setting("mid"))
     assert set(est.solve_s) == set(cfg.algorithms) and est.reference_s > 0
     out = chunks.make_chunks(tasks, refs, est, 1, 1, 1e-6)
-    rows = [r for c in out for r in distributed.run_chunk(c, 1, {})]
+    rows = [r for c in out for r in distributed.run_chunk(c, 1, {})["rows"]]
     serial = [r for t in tasks for r in grid.task_rows(t, solvers[t[0]], ReferenceCache(), 1)]
     key = ("problem", "set", "algorithm", "settings", "repetition", "status", "verified",
            "host", "host_workers")

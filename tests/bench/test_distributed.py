@@ -82,7 +82,7 @@ def test_a_killed_worker_loses_nothing_and_the_rows_are_the_serial_runs(tmp_path
     assert set(got["host"]) == {HOST} and set(got["host_workers"]) == {2}
     assert set(want["host_workers"]) == {1}
     meta = read_metadata(out)[-1]
-    assert meta["dask"]["chunks"] > 4 and meta["hosts"][HOST]["physical_cores"] >= 1
+    assert meta["dask"]["tasks"] > 4 and meta["hosts"][HOST]["physical_cores"] >= 1
     assert meta["config"]["scheduler"] == c.scheduler_address
 
 

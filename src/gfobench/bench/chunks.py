@@ -4,16 +4,19 @@ A job is one (problem, algorithm, setting) with the repetitions still to measure
 warm-up and timed solves stay together on one worker, as in the serial grid.  A chunk
 (one dask task) is a run of consecutive jobs, problem-major (every job of a problem before
 the next problem), so a problem is drawn and its reference optimum computed once per
-chunk, not once per job.
+chunk (then kept by the worker), not once per job.
 
 The rule: a chunk holds at least ``chunk_s`` (default 0.5 s) of estimated work, so dask's
-~1 ms per task stays <= 0.2 % of it; on a large grid ``total / (16 x workers)`` (about 16
-chunks per worker keep every worker busy to the end), but at most ``MAX_CHUNK_S`` (a killed
-worker or client loses at most one chunk per worker, measured again on resume).  The
-estimate comes from a probe on the client before the run: per algorithm, the wall time of
-one checked solve of a mid-sized problem of the grid (after a warm-up), scaled linearly
-with the number of contacts, plus one reference optimum per problem.  It errs low for
-algorithms whose cost grows faster than linearly, which only makes their chunks longer.
+~1 ms per task stays <= 0.2 % of it; while much work remains, ``remaining / (16 x workers)``
+(guided self-scheduling: big chunks first, smaller ones towards the end keep every worker
+busy to the last), but at most ``MAX_CHUNK_S`` (a killed worker or client loses at most one
+chunk per worker, measured again on resume).  The estimate (``CostModel``) starts from a
+probe on the client before the run: per algorithm, the wall time of one checked solve of a
+mid-sized problem of the grid (after a warm-up), scaled linearly with the number of
+contacts, plus one reference optimum per problem; it then becomes the mean over the rows
+that came back, so the chunks cut later follow the grid's real costs (time limits, large
+grasps).  The problems go in a fixed pseudo-random order, so every chunk mixes the sets
+and the first rows are representative.
 
 Problems travel as ``CaseRef``: (seed, set, index, the set's generator arguments) and a
 digest of the problem the client built; the worker draws the problem again and checks the
@@ -26,7 +29,7 @@ import functools
 import hashlib
 import json
 import time
-from collections import defaultdict
+from collections import Counter, defaultdict, deque
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -130,18 +133,13 @@ def draw(ref: CaseRef) -> Case:
 # -- the cost estimate ---------------------------------------------------------------------
 @dataclass(frozen=True)
 class Probe:
-    """Estimated wall time per checked solve of each algorithm on a problem of ``k``
-    contacts, and of its reference optimum."""
+    """One problem of ``k`` contacts timed on the client before the run: per algorithm the
+    wall time of a checked solve and the solver's own time, and the reference optimum."""
 
     k: int
-    solve_s: dict[str, float]
+    solve_s: dict[str, float]  # wall per checked solve
+    time_s: dict[str, float]  # the solver's clock (time_s of a row) per solve
     reference_s: float
-
-    def job_s(self, algorithm: str, k: int, solves: int) -> float:
-        return solves * self.solve_s.get(algorithm, 1e-3) * k / self.k
-
-    def problem_s(self, k: int) -> float:
-        return self.reference_s * k / self.k
 
 
 def probe_case(cases: Sequence[Case], algs: Sequence[str]) -> Case:
@@ -160,14 +158,37 @@ def probe(cases: Sequence[Case], algs: Sequence[str], solvers: dict[str, Solver]
     t0 = time.perf_counter()
     refs.get((case.set, case.name), case.problem)
     reference_s = time.perf_counter() - t0
-    solve_s = {}
+    solve_s, time_s = {}, {}
     for a in algs:
         solver = solvers.get(a) or algorithms.get(a, record=False)
         list(task_rows((a, setting, case, [0]), solver, refs, 1))  # warm: caches, JIT
         t0 = time.perf_counter()
-        list(task_rows((a, setting, case, [0, 1]), solver, refs, 0))
+        rows = list(task_rows((a, setting, case, [0, 1]), solver, refs, 0))
         solve_s[a] = max((time.perf_counter() - t0) / 2, 1e-5)
-    return Probe(max(case.problem.k, 1), solve_s, reference_s)
+        time_s[a] = min(sum(r["time_s"] for r in rows) / 2, solve_s[a])
+    return Probe(max(case.problem.k, 1), solve_s, time_s, reference_s)
+
+
+class CostModel:
+    """Estimated seconds per solve and contact of each algorithm: the probe's at first,
+    then the mean over the probe and every row seen (its ``time_s`` plus the probe's
+    harness time per row: the check)."""
+
+    def __init__(self, p: Probe) -> None:
+        self._sum = {a: s / p.k for a, s in p.solve_s.items()}  # the probe: one sample
+        self._n = dict.fromkeys(p.solve_s, 1)
+        self._harness = {a: max(p.solve_s[a] - p.time_s.get(a, 0.0), 0.0) for a in p.solve_s}
+        self.reference_per_contact = p.reference_s / p.k
+
+    def per_contact(self, algorithm: str) -> float:
+        return self._sum.get(algorithm, 1e-4) / self._n.get(algorithm, 1)
+
+    def observe(self, rows: Sequence[dict]) -> None:
+        for r in rows:
+            a = r["algorithm"]
+            cost = (r["time_s"] + self._harness.get(a, 0.0)) / max(int(r["fingers"]), 1)
+            self._sum[a] = self._sum.get(a, 0.0) + cost
+            self._n[a] = self._n.get(a, 0) + 1
 
 
 # -- the chunks ----------------------------------------------------------------------------
@@ -176,33 +197,64 @@ def chunk_target(total_s: float, workers: int, chunk_s: float) -> float:
     return max(chunk_s, min(total_s / (CHUNKS_PER_WORKER * max(workers, 1)), MAX_CHUNK_S))
 
 
-def make_chunks(tasks: Sequence[Task], refs: dict[tuple[str, str], CaseRef], est: Probe,
+def _mixed(case: Case) -> bytes:
+    """A fixed pseudo-random order of the problems: every chunk mixes the sets."""
+    return hashlib.sha256(f"{case.set}/{case.name}".encode()).digest()[:8]
+
+
+class Planner:
+    """The tasks (the serial grid's) cut into chunks one at a time, problem-major, each
+    from the estimate of the moment (``observe`` the rows as they come back)."""
+
+    def __init__(self, tasks: Sequence[Task], refs: dict[tuple[str, str], CaseRef],
+                 p: Probe, warmup: int, workers: int, chunk_s: float) -> None:
+        self.model = CostModel(p)
+        self.refs, self.warmup, self.workers, self.chunk_s = refs, warmup, workers, chunk_s
+        self._todo = deque(sorted(tasks, key=lambda t: _mixed(t[2])))  # stable: a, s kept
+        self._work: Counter = Counter()  # algorithm -> solves x contacts still to cut
+        problems: dict[tuple[str, str], int] = {}
+        for a, _, case, reps in self._todo:
+            self._work[a] += (warmup + len(reps)) * case.problem.k
+            problems[(case.set, case.name)] = case.problem.k
+        self._reference_work = sum(problems.values())
+        self._seen: set[tuple[str, str]] = set()
+
+    def remaining_s(self) -> float:
+        m = self.model
+        return sum(w * m.per_contact(a) for a, w in self._work.items()) + (
+            self._reference_work * m.reference_per_contact)
+
+    def observe(self, rows: Sequence[dict]) -> None:
+        self.model.observe(rows)
+
+    def next_chunk(self) -> Chunk | None:
+        if not self._todo:
+            return None
+        target = chunk_target(self.remaining_s(), self.workers, self.chunk_s)
+        cases: dict[tuple[str, str], int] = {}
+        jobs: list[Job] = []
+        spent = 0.0
+        while self._todo and spent < target:
+            a, s, case, reps = self._todo.popleft()
+            key, k = (case.set, case.name), case.problem.k
+            if key not in cases:
+                cases[key] = len(cases)
+                spent += k * self.model.reference_per_contact
+                if key not in self._seen:
+                    self._seen.add(key)
+                    self._reference_work -= k
+            work = (self.warmup + len(reps)) * k
+            self._work[a] -= work
+            spent += work * self.model.per_contact(a)
+            jobs.append(Job(cases[key], a, s, tuple(reps)))
+        return Chunk(tuple(self.refs[key] for key in cases), tuple(jobs), spent)
+
+
+def make_chunks(tasks: Sequence[Task], refs: dict[tuple[str, str], CaseRef], p: Probe,
                 warmup: int, workers: int, chunk_s: float) -> list[Chunk]:
-    """The tasks (the serial grid's, algorithm-major) cut into chunks, problem-major."""
-    order = {key: i for i, key in enumerate(refs)}
-    ts = sorted(tasks, key=lambda t: order[(t[2].set, t[2].name)])  # stable: a, s kept
-
-    def cost(t: Task) -> float:
-        return est.job_s(t[0], t[2].problem.k, warmup + len(t[3]))
-
-    total = sum(cost(t) for t in ts) + sum(
-        est.problem_s(c.problem.k) for c in {(t[2].set, t[2].name): t[2] for t in ts}.values())
-    target = chunk_target(total, workers, chunk_s)
-    chunks: list[Chunk] = []
-    cases: dict[tuple[str, str], int] = {}
-    jobs: list[Job] = []
-    spent = 0.0
-    for t in ts:
-        a, s, case, reps = t
-        key = (case.set, case.name)
-        if key not in cases:
-            cases[key] = len(cases)
-            spent += est.problem_s(case.problem.k)
-        jobs.append(Job(cases[key], a, s, tuple(reps)))
-        spent += cost(t)
-        if spent >= target:
-            chunks.append(Chunk(tuple(refs[k] for k in cases), tuple(jobs), spent))
-            cases, jobs, spent = {}, [], 0.0
-    if jobs:
-        chunks.append(Chunk(tuple(refs[k] for k in cases), tuple(jobs), spent))
-    return chunks
+    """Every chunk at once, from the probe alone."""
+    planner = Planner(tasks, refs, p, warmup, workers, chunk_s)
+    out = []
+    while (chunk := planner.next_chunk()) is not None:
+        out.append(chunk)
+    return out

@@ -35,7 +35,7 @@ from typing import Any
 from gfobench import algorithms
 from gfobench.algorithms.base import Solver
 from gfobench.bench import storage
-from gfobench.bench.chunks import CaseRef, Chunk, case_refs, draw, make_chunks, probe
+from gfobench.bench.chunks import CaseRef, Chunk, Planner, case_refs, draw, probe
 from gfobench.bench.config import RunConfig
 from gfobench.bench.grid import Case, Progress, RunSummary, pending_tasks, task_rows
 from gfobench.bench.measure import ReferenceCache
@@ -145,8 +145,9 @@ def _worker_ip() -> str:
         return ""
 
 
-def run_chunk(chunk: Chunk, warmup: int, host_workers: Mapping[str, int]) -> list[dict]:
-    """A dask task: measure a chunk's jobs; the rows."""
+def run_chunk(chunk: Chunk, warmup: int, host_workers: Mapping[str, int]) -> dict:
+    """A dask task: measure a chunk's jobs; its rows and its wall time."""
+    t0 = time.perf_counter()
     st = _state()
     n = int(host_workers.get(_worker_ip(), 1))
     rows = []
@@ -156,7 +157,7 @@ def run_chunk(chunk: Chunk, warmup: int, host_workers: Mapping[str, int]) -> lis
         for row in task_rows(task, st.solver(job.algorithm), st.refs, warmup):
             row["host_workers"] = n
             rows.append(row)
-    return rows
+    return {"rows": rows, "elapsed_s": time.perf_counter() - t0}
 
 
 # -- the client side -----------------------------------------------------------------------
@@ -224,45 +225,62 @@ def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
         return summary
     settings = list(dict.fromkeys(t[1] for t in tasks))
     est = probe(cases, algs, solvers, settings[len(settings) // 2])
+    t0 = time.perf_counter()
     with _Session(config) as client:
         hosts = _hosts(client)
         threads = sum(client.nthreads().values())
-        chunks = make_chunks(tasks, case_refs(config, cases), est, config.warmup, threads,
-                             config.chunk_s)
-        update_last_run(table.out, hosts=hosts, dask={
-            "scheduler": config.scheduler or "LocalCluster", "workers": len(client.nthreads()),
-            "threads": threads, "chunks": len(chunks),
-            "chunk_estimate_s": round(max(c.estimate_s for c in chunks), 3)})
-        _stream(client, chunks, config.warmup, table, summary, progress, threads)
+        info = {"scheduler": config.scheduler or "LocalCluster",
+                "workers": len(client.nthreads()), "threads": threads}
+        update_last_run(table.out, hosts=hosts, dask=info)
+        planner = Planner(tasks, case_refs(config, cases), est, config.warmup, threads,
+                          config.chunk_s)
+        t_start = time.perf_counter()
+        walls = _stream(client, planner, config.warmup, table, summary, progress, threads)
+        t_grid = time.perf_counter() - t_start
+    walls.sort()
+    update_last_run(table.out, dask=info | {
+        "tasks": len(walls), "task_s_median": round(walls[len(walls) // 2], 3),
+        "task_s_min": round(walls[0], 3), "task_s_max": round(walls[-1], 3),
+        "busy_s": round(sum(walls), 1), "grid_s": round(t_grid, 1),
+        "setup_and_teardown_s": round(time.perf_counter() - t0 - t_grid, 1)})
     return summary
 
 
-def _stream(client: Any, chunks: list[Chunk], warmup: int, table: storage.Table,
-            summary: RunSummary, progress: Progress | None, threads: int) -> None:
-    """Submit the chunks (a bounded window in flight) and store each one's rows."""
+def _stream(client: Any, planner: Planner, warmup: int, table: storage.Table,
+            summary: RunSummary, progress: Progress | None, threads: int) -> list[float]:
+    """Submit chunks (a bounded window in flight, each cut when it is submitted) and store
+    each one's rows as it finishes; the chunks' wall times on the workers."""
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
-    todo = iter(chunks)
     tag = uuid.uuid4().hex[:8]
     per_host = _workers_per_host(client)
     checked = time.monotonic()
+    walls: list[float] = []
+    n = 0
 
-    def submit(i: int, chunk: Chunk) -> Any:
+    def submit() -> Any:
+        nonlocal n
+        chunk = planner.next_chunk()
+        if chunk is None:
+            return None
+        n += 1
         return client.submit(run_chunk, chunk, warmup, per_host, pure=False,
-                             key=f"gfobench-chunk-{tag}-{i:06d}")
+                             key=f"gfobench-chunk-{tag}-{n:06d}")
 
-    window = max(2 * threads, 4)
-    ac = as_completed([submit(i, c) for i, c in zip(range(window), todo, strict=False)])
-    n = window
+    first = [f for f in (submit() for _ in range(max(2 * threads, 4))) if f is not None]
+    ac = as_completed(first)
     for fut in ac:
         try:
-            rows = fut.result()
+            out = fut.result()
         except KilledWorker as exc:
             raise GfobenchError(f"dask: a chunk killed its workers again and again ({exc}); "
                                 "the rows measured so far are stored, run again to resume"
                                 ) from None
+        rows = out["rows"]
         table.add(rows)  # journaled at once, with the serial run's key
+        walls.append(float(out["elapsed_s"]))
+        planner.observe(rows)
         for r in rows:
             summary.rows += 1
             summary.statuses.setdefault(r["algorithm"], Counter())[r["status"]] += 1
@@ -271,7 +289,7 @@ def _stream(client: Any, chunks: list[Chunk], warmup: int, table: storage.Table,
             progress(f"{last['algorithm']} [{last['settings']}] {last['set']}", len(rows))
         if time.monotonic() - checked > 2.0:  # workers come and go
             per_host, checked = _workers_per_host(client), time.monotonic()
-        nxt = next(todo, None)
+        nxt = submit()
         if nxt is not None:
-            ac.add(submit(n, nxt))
-            n += 1
+            ac.add(nxt)
+    return walls

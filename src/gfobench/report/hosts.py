@@ -73,26 +73,25 @@ def hosts_section(data: Stored) -> str:
             if h in cores and n > cores[h]]
     if len(groups) == 1 and not over:
         return ""
-    lines = ["## Hosts and workers", ""]
+    lines = ["## Hosts and workers"]
     if len(hosts) > 1:
         per = res.groupby("host").size()
-        lines.append(f"> **Warning:** the tables above pool timings from {len(hosts)} hosts ("
+        lines.append(f"> **Warning:** this report's tables pool timings from {len(hosts)} hosts ("
                      + ", ".join(f"{_label(h)}: {int(per[h])} rows" for h in hosts)
                      + "); machines differ in speed, so compare the algorithms within a "
                      "host (below).")
-    for h in hosts if len(hosts) == 1 else ():
-        loads = sorted(int(n) for hh, n in groups.index if hh == h)
-        if len(loads) > 1:
-            lines.append(f"> **Note:** {_label(h)} measured these rows at different loads ("
-                         + ", ".join(map(str, loads)) + " concurrent workers): the ratios "
-                         "below compare the algorithms at each load.")
+    loads = sorted(int(n) for _, n in groups.index)
+    if len(hosts) == 1 and len(loads) > 1:
+        lines.append(f"> **Note:** {_label(hosts[0])} measured these rows at different loads ("
+                     + ", ".join(map(str, loads)) + " concurrent workers): the ratios below "
+                     "compare the algorithms at each load.")
     for h, n, c, rows in over:
         lines.append(f"> **Warning:** {_label(h)} ran {n} concurrent workers on {c} cores "
                      f"({rows} rows): those timings include waiting for a core "
                      "(oversubscribed); run at most one worker per physical core.")
     if len(groups) > 1:
-        lines += ["", *_ratio_table(data, res, list(groups.index), cores)]
-    return "\n".join(lines)
+        lines += _ratio_table(data, res, list(groups.index), cores)
+    return "\n\n".join(lines)
 
 
 def _ratio_table(data: Stored, res: pd.DataFrame, keys: list[tuple[str, int]],
@@ -114,5 +113,4 @@ def _ratio_table(data: Stored, res: pd.DataFrame, keys: list[tuple[str, int]],
     return [f"Time per solve relative to `{ref}` on the same host and load: the median over "
             "the problems (and settings) both solved of the ratio of their median times "
             "(in parentheses, how many).  A ratio compares like with like; the absolute "
-            "times in the other tables mix these groups.", "",
-            md_table(header, rows)]
+            "times in the other tables mix these groups.", md_table(header, rows)]
