@@ -4,6 +4,7 @@ message when dask is missing."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import json
 import sys
@@ -76,23 +77,25 @@ def test_chunks_hold_every_job_once_problem_major_and_at_least_the_target():
     assert len(one) == 1 and one[0].solves == sum(len(t[3]) for t in tasks)
 
 
-def test_the_planner_learns_from_the_rows_that_come_back():
+def test_the_planner_learns_from_the_rows_and_cuts_again_what_a_worker_hands_back():
     cfg = RunConfig(sets=("random",), fingers=(3,), count=10, algorithms=("htl",),
                     settings=("low", "mid"), repeat=2)
     cases, tasks = _tasks(cfg)
     est = chunks.Probe(3, {"htl": 1e-3}, {"htl": 1e-3}, 0.0)
-    planner = chunks.Planner(tasks, chunks.case_refs(cfg, cases), est, 1, 1, 0.02)
-    first = planner.next_chunk()
-    assert first is not None and len(first.jobs) == 7  # 7 x 3 ms: the 20 ms floor
+    planner = chunks.Planner(tasks, chunks.case_refs(cfg, cases), est, 1, 1, 0.019)
+    first, first_tasks = planner.next_chunk() or (None, [])
+    assert first is not None and first.deadline_s == 0.019
+    assert len(first.jobs) == len(first_tasks) == 10  # 10 x 3 ms >= PACK x the 19 ms floor
     left = planner.remaining_s()
     planner.observe([{"algorithm": "htl", "time_s": 0.1, "fingers": 3}] * 50)  # 100x slower
     assert planner.remaining_s() > 50 * left
-    second = planner.next_chunk()
-    assert second is not None and len(second.jobs) == 1  # now 1/16 of what remains
-    rest = []
-    while (c := planner.next_chunk()) is not None:
-        rest.append(c)
-    assert sum(len(c.jobs) for c in [first, second, *rest]) == len(tasks) == 20
+    planner.give_back(first_tasks[4:])  # the worker did 4 jobs by the deadline
+    second, second_tasks = planner.next_chunk() or (None, [])
+    assert second is not None and second_tasks == first_tasks[4:6]  # 1.5 x 1/16 of the rest
+    done = first_tasks[:4] + second_tasks
+    while (nxt := planner.next_chunk()) is not None:
+        done += nxt[1]
+    assert sorted(map(repr, done)) == sorted(map(repr, tasks)) and len(tasks) == 20
 
 
 def test_the_chunk_target_rule():
@@ -116,6 +119,11 @@ def test_a_chunk_measures_what_the_serial_grid_measures():
            "host", "host_workers")
     assert sorted(tuple(r[k] for k in key) for r in rows) == sorted(
         tuple(r[k] for k in key) for r in serial)
+    whole = chunks.make_chunks(tasks, refs, est, 1, 1, 1e3)[0]
+    late = distributed.run_chunk(dataclasses.replace(whole, deadline_s=0.0), 1, {"": 3})
+    assert late["done"] == 1 < len(whole.jobs)  # past its deadline after the first job
+    assert len(late["rows"]) == len(whole.jobs[0].reps) == 2
+    assert {r["host_workers"] for r in late["rows"]} == {3}
 
 
 def test_where_a_run_runs_is_not_part_of_its_key():

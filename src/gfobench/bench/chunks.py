@@ -6,17 +6,20 @@ warm-up and timed solves stay together on one worker, as in the serial grid.  A 
 the next problem), so a problem is drawn and its reference optimum computed once per
 chunk (then kept by the worker), not once per job.
 
-The rule: a chunk holds at least ``chunk_s`` (default 0.5 s) of estimated work, so dask's
-~1 ms per task stays <= 0.2 % of it; while much work remains, ``remaining / (16 x workers)``
-(guided self-scheduling: big chunks first, smaller ones towards the end keep every worker
-busy to the last), but at most ``MAX_CHUNK_S`` (a killed worker or client loses at most one
-chunk per worker, measured again on resume).  The estimate (``CostModel``) starts from a
-probe on the client before the run: per algorithm, the wall time of one checked solve of a
-mid-sized problem of the grid (after a warm-up), scaled linearly with the number of
-contacts, plus one reference optimum per problem; it then becomes the mean over the rows
-that came back, so the chunks cut later follow the grid's real costs (time limits, large
-grasps).  The problems go in a fixed pseudo-random order, so every chunk mixes the sets
-and the first rows are representative.
+The rule: a chunk lasts about ``target`` seconds, at least ``chunk_s`` (default 0.5 s),
+so dask's ~1 ms per task stays <= 0.2 % of it; while much work remains ``remaining / (16 x
+workers)`` (guided self-scheduling: big chunks first, smaller ones towards the end keep
+every worker busy to the last), at most ``MAX_CHUNK_S`` (a killed worker or client loses at
+most one chunk per worker, measured again on resume).  The client packs a chunk with
+``PACK`` x target of estimated work and gives it the target as deadline: the worker starts
+no job after the deadline and hands the rest back, to be cut again.  So the estimate need
+not be right, only not too high.  It (``CostModel``) starts from a probe on the client
+before the run: per algorithm, the wall time of one checked solve of a mid-sized problem
+of the grid (after a warm-up), scaled linearly with the number of contacts, plus one
+reference optimum per problem; it then becomes the mean over the rows that came back, so
+later chunks follow the grid's real costs (time limits, large grasps).  The problems go in
+a fixed pseudo-random order, so every chunk mixes the sets and the first rows are
+representative.
 
 Problems travel as ``CaseRef``: (seed, set, index, the set's generator arguments) and a
 digest of the problem the client built; the worker draws the problem again and checks the
@@ -28,6 +31,7 @@ from __future__ import annotations
 import functools
 import hashlib
 import json
+import math
 import time
 from collections import Counter, defaultdict, deque
 from collections.abc import Sequence
@@ -47,6 +51,9 @@ from gfobench.problems.problem import GraspProblem
 MAX_CHUNK_S = 20.0
 #: chunks per worker aimed at on a large grid (load balance at the end)
 CHUNKS_PER_WORKER = 16
+#: a chunk is packed with this many times its target of estimated work, its deadline the
+#: target: the worker ends it on time whether the estimate is low or right
+PACK = 1.5
 
 
 @dataclass(frozen=True)
@@ -75,7 +82,9 @@ class Job:
 class Chunk:
     cases: tuple[CaseRef, ...]
     jobs: tuple[Job, ...]
-    estimate_s: float
+    estimate_s: float  # of all its jobs
+    #: the worker starts no further job after this many seconds; it hands the rest back
+    deadline_s: float = math.inf
 
     @property
     def solves(self) -> int:
@@ -204,20 +213,19 @@ def _mixed(case: Case) -> bytes:
 
 class Planner:
     """The tasks (the serial grid's) cut into chunks one at a time, problem-major, each
-    from the estimate of the moment (``observe`` the rows as they come back)."""
+    from the estimate of the moment: ``observe`` the rows as they come back, ``give_back``
+    the jobs a worker left when its chunk's deadline passed."""
 
     def __init__(self, tasks: Sequence[Task], refs: dict[tuple[str, str], CaseRef],
                  p: Probe, warmup: int, workers: int, chunk_s: float) -> None:
         self.model = CostModel(p)
         self.refs, self.warmup, self.workers, self.chunk_s = refs, warmup, workers, chunk_s
-        self._todo = deque(sorted(tasks, key=lambda t: _mixed(t[2])))  # stable: a, s kept
+        self._todo: deque[Task] = deque()
         self._work: Counter = Counter()  # algorithm -> solves x contacts still to cut
-        problems: dict[tuple[str, str], int] = {}
-        for a, _, case, reps in self._todo:
-            self._work[a] += (warmup + len(reps)) * case.problem.k
-            problems[(case.set, case.name)] = case.problem.k
-        self._reference_work = sum(problems.values())
+        self._reference_work = sum({(t[2].set, t[2].name): t[2].problem.k
+                                    for t in tasks}.values())
         self._seen: set[tuple[str, str]] = set()
+        self.give_back(sorted(tasks, key=lambda t: _mixed(t[2])))  # stable: a, s kept
 
     def remaining_s(self) -> float:
         m = self.model
@@ -227,15 +235,25 @@ class Planner:
     def observe(self, rows: Sequence[dict]) -> None:
         self.model.observe(rows)
 
-    def next_chunk(self) -> Chunk | None:
+    def give_back(self, tasks: Sequence[Task]) -> None:
+        """Tasks to cut again, first."""
+        for t in reversed(tasks):
+            self._todo.appendleft(t)
+            self._work[t[0]] += (self.warmup + len(t[3])) * t[2].problem.k
+
+    def next_chunk(self) -> tuple[Chunk, list[Task]] | None:
+        """The next chunk and its tasks: ``PACK`` x the target of estimated work, the
+        target as its deadline."""
         if not self._todo:
             return None
         target = chunk_target(self.remaining_s(), self.workers, self.chunk_s)
         cases: dict[tuple[str, str], int] = {}
         jobs: list[Job] = []
+        tasks: list[Task] = []
         spent = 0.0
-        while self._todo and spent < target:
-            a, s, case, reps = self._todo.popleft()
+        while self._todo and spent < PACK * target:
+            t = self._todo.popleft()
+            a, s, case, reps = t
             key, k = (case.set, case.name), case.problem.k
             if key not in cases:
                 cases[key] = len(cases)
@@ -247,7 +265,9 @@ class Planner:
             self._work[a] -= work
             spent += work * self.model.per_contact(a)
             jobs.append(Job(cases[key], a, s, tuple(reps)))
-        return Chunk(tuple(self.refs[key] for key in cases), tuple(jobs), spent)
+            tasks.append(t)
+        chunk = Chunk(tuple(self.refs[key] for key in cases), tuple(jobs), spent, target)
+        return chunk, tasks
 
 
 def make_chunks(tasks: Sequence[Task], refs: dict[tuple[str, str], CaseRef], p: Probe,
@@ -255,6 +275,6 @@ def make_chunks(tasks: Sequence[Task], refs: dict[tuple[str, str], CaseRef], p: 
     """Every chunk at once, from the probe alone."""
     planner = Planner(tasks, refs, p, warmup, workers, chunk_s)
     out = []
-    while (chunk := planner.next_chunk()) is not None:
-        out.append(chunk)
+    while (nxt := planner.next_chunk()) is not None:
+        out.append(nxt[0])
     return out

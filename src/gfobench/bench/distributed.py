@@ -21,6 +21,7 @@ here and only when a distributed run is asked for (``pip install "gfobench[dask]
 
 from __future__ import annotations
 
+import itertools
 import logging
 import os
 import socket
@@ -146,18 +147,23 @@ def _worker_ip() -> str:
 
 
 def run_chunk(chunk: Chunk, warmup: int, host_workers: Mapping[str, int]) -> dict:
-    """A dask task: measure a chunk's jobs; its rows and its wall time."""
+    """A dask task: measure a chunk's jobs, starting none after its deadline; the rows,
+    how many jobs were done and the wall time."""
     t0 = time.perf_counter()
     st = _state()
     n = int(host_workers.get(_worker_ip(), 1))
     rows = []
+    done = 0
     for job in chunk.jobs:
+        if done and time.perf_counter() - t0 >= chunk.deadline_s:
+            break
         case = st.case(chunk.cases[job.case])
         task = (job.algorithm, job.setting, case, list(job.reps))
         for row in task_rows(task, st.solver(job.algorithm), st.refs, warmup):
             row["host_workers"] = n
             rows.append(row)
-    return {"rows": rows, "elapsed_s": time.perf_counter() - t0}
+        done += 1
+    return {"rows": rows, "done": done, "elapsed_s": time.perf_counter() - t0}
 
 
 # -- the client side -----------------------------------------------------------------------
@@ -257,16 +263,16 @@ def _stream(client: Any, planner: Planner, warmup: int, table: storage.Table,
     per_host = _workers_per_host(client)
     checked = time.monotonic()
     walls: list[float] = []
-    n = 0
+    issued: dict[str, list] = {}  # future key -> the chunk's tasks
+    numbers = itertools.count()
 
     def submit() -> Any:
-        nonlocal n
-        chunk = planner.next_chunk()
-        if chunk is None:
+        nxt = planner.next_chunk()
+        if nxt is None:
             return None
-        n += 1
-        return client.submit(run_chunk, chunk, warmup, per_host, pure=False,
-                             key=f"gfobench-chunk-{tag}-{n:06d}")
+        key = f"gfobench-chunk-{tag}-{next(numbers):06d}"
+        issued[key] = nxt[1]
+        return client.submit(run_chunk, nxt[0], warmup, per_host, pure=False, key=key)
 
     first = [f for f in (submit() for _ in range(max(2 * threads, 4))) if f is not None]
     ac = as_completed(first)
@@ -281,6 +287,7 @@ def _stream(client: Any, planner: Planner, warmup: int, table: storage.Table,
         table.add(rows)  # journaled at once, with the serial run's key
         walls.append(float(out["elapsed_s"]))
         planner.observe(rows)
+        planner.give_back(issued.pop(fut.key)[out["done"]:])  # past the deadline
         for r in rows:
             summary.rows += 1
             summary.statuses.setdefault(r["algorithm"], Counter())[r["status"]] += 1
