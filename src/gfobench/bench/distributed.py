@@ -103,7 +103,7 @@ class _WorkerState:
         self.solvers: dict[str, Solver] = {}
         self.refs = ReferenceCache()
         self.cases: OrderedDict[CaseRef, Case] = OrderedDict()
-        self.n_refs = 0
+        self.drawn = 0  # problems drawn since the references were last dropped
 
     def solver(self, name: str) -> Solver:
         s = self.solvers.get(name)
@@ -116,11 +116,11 @@ class _WorkerState:
         c = self.cases.get(ref)
         if c is None:
             c = self.cases[ref] = draw(ref)
-            self.n_refs += 1
+            self.drawn += 1
             if len(self.cases) > _MAX_CASES:
                 self.cases.popitem(last=False)
-            if self.n_refs > _MAX_REFERENCES:
-                self.refs, self.n_refs = ReferenceCache(), 0
+            if self.drawn > _MAX_REFERENCES:
+                self.refs, self.drawn = ReferenceCache(), 0
         else:
             self.cases.move_to_end(ref)
         return c
@@ -195,10 +195,13 @@ class _Session:
                     dashboard_address=None, silence_logs=logging.ERROR, env=_ENV)
                 self.client = dd.Client(self.cluster)
             self.client.wait_for_workers(1, timeout=120)
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, RuntimeError) as exc:
             self.__exit__()
-            where = cfg.scheduler or f"a LocalCluster of {cfg.workers} workers"
-            raise GfobenchError(f"dask: cannot reach {where} ({exc})") from None
+            if cfg.scheduler is not None:
+                raise GfobenchError(f"dask: cannot reach {cfg.scheduler} ({exc})") from None
+            raise GfobenchError(f"dask: cannot start a LocalCluster of {cfg.workers} workers "
+                                f"({exc}); from a script, run under "
+                                "if __name__ == '__main__':") from None
         return self.client
 
     def __exit__(self, *exc: object) -> None:
