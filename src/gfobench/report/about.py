@@ -96,7 +96,7 @@ def metadata_section(data: Stored) -> str:
     dask = run.get("dask")
     if isinstance(dask, dict):
         lines.append(f"- Grid on dask ({dask.get('scheduler', '?')}): {dask.get('workers', '?')} "
-                     f"workers, {dask.get('threads', '?')} threads, {dask.get('chunks', '?')} "
+                     f"workers, {dask.get('threads', '?')} threads, {dask.get('tasks', '?')} "
                      "tasks" + ("; the trajectory experiment ran alone on the client"
                                 if run.get("trajectory") else ""))
     if len(data.runs) > 1:

@@ -100,7 +100,8 @@ def _ratio_table(data: Stored, res: pd.DataFrame, keys: list[tuple[str, int]],
     parts = {k: res[(res["host"] == k[0]) & (res["host_workers"] == k[1])] for k in keys}
     in_all = [a for a in algs if all(a in set(d["algorithm"]) for d in parts.values())]
     if not in_all:
-        return ["No algorithm was timed in every (host, workers) group: no ratios."]
+        return ["No algorithm was timed in every (host, workers) group, so no ratio links "
+                "them: compare algorithms only within one group."]
     ref = PREFERRED_REFERENCE if PREFERRED_REFERENCE in in_all else in_all[0]
     ratios = {k: _ratios(d, algs, ref) for k, d in parts.items()}
     header = ["Algorithm"] + [
