@@ -163,9 +163,12 @@ RESULTS = Schema(
         ("message", "string"),  # the solver's message (why it stopped)
         ("harness_error", "string"),  # a verifier/reference crash ("" if none): not the solver's
         ("force_max", "float64"),  # the largest |x_n| [N]; nan without x
+        ("host", "string"),  # hostname of the machine that measured the row ("": unknown)
+        ("host_workers", "int64"),  # workers measuring concurrently on that host (serial: 1)
     ),
     key=("problem", "set", "algorithm", "settings", "repetition"),
-    defaults={"harness_error": "", "force_max": float("nan")},
+    #: files from before a column: unknown host; runs were serial then (one worker)
+    defaults={"harness_error": "", "force_max": float("nan"), "host": "", "host_workers": 1},
 )
 
 TRAJECTORY = Schema(

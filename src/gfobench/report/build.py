@@ -12,6 +12,7 @@ from pathlib import Path
 from gfobench.report.about import columns_section, metadata_section, settings_section
 from gfobench.report.data import Stored, load
 from gfobench.report.figures import figures
+from gfobench.report.hosts import hosts_section
 from gfobench.report.paper import paper_section
 from gfobench.report.results import finger_tables, status_tables
 from gfobench.report.special import near_singular_section, scaling_section
@@ -34,6 +35,7 @@ def render(data: Stored, figs: Sequence[tuple[str, str]], out: Path | None = Non
     notes = "\n".join(f"> **Note:** {n}" for n in data.notes)
     sections = [
         "# gfobench report", "", status_line(data), "", intro, "", notes, "",
+        hosts_section(data), "",  # several hosts or loads: warnings, within-host ratios
         summary_section(data),
         "", trajectory_sections(data),
         "", paper_section(data, out) if out is not None else "",
