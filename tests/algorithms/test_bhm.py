@@ -131,7 +131,7 @@ def test_liqin_offline_part_is_cached_per_contact_models():
 @pytest.mark.parametrize("algorithm", VARIANTS)
 def test_example1_reaches_the_papers_maxdet_optimum(algorithm):
     p = example1()
-    r = algorithms.get(algorithm).solve(p)
+    r = algorithms.get(algorithm, record=True).solve(p)
     assert r.status == "optimal", r.message
     np.testing.assert_allclose(r.x[p.normal_index], 7.909, atol=5e-4)
     np.testing.assert_allclose(r.x[p.normal_index - 2], -10 / 3, atol=1e-6)  # along t1

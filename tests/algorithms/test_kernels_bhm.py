@@ -219,7 +219,7 @@ def test_fixed_step_first_step_keeps_q_positive_definite_and_decreases_f(generat
 
 
 def test_a_time_limit_stops_the_flow_between_chunks():
-    r = BHM(barrier="inverse", step="fixed").solve(example1(), tol=-1.0,
+    r = BHM(barrier="inverse", step="fixed", record=True).solve(example1(), tol=-1.0,
                                                           max_iter=10**9, time_limit=0.05)
     assert r.status == "time_limit", r.message
     assert len(r.history) == r.iterations + 1

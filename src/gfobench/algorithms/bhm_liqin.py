@@ -12,7 +12,7 @@ stays invertible; f_o outside range(G) gives ``infeasible``.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import scipy.sparse as sp
 
@@ -29,7 +29,7 @@ class BHMLiQin(BHM):
     variant = ("log-det barrier; flow (12), BB step with nonmonotone search (gfobench's); "
                "Li-Qin projection (B11^-1 off-line, 6 x 6 Delta on-line); start: Liu-Li "
                "initial point; stop: duality gap <= tol")
-    max_contacts = None  # the on-line part is O(contacts)
+    max_contacts: ClassVar[int | None] = None  # the on-line part is O(contacts)
 
     def setup(self, problem: GraspProblem) -> Any:
         return self.cached_offline(problem, liqin_offline)

@@ -22,6 +22,7 @@ from gfobench.bench.grid import (
     files_digest,
     run_grid,
 )
+from gfobench.bench.liqin import collect as collect_liqin
 from gfobench.bench.measure import ReferenceCache
 from gfobench.bench.metadata import (
     append_metadata,
@@ -146,6 +147,8 @@ def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
         collect_convergence(out, algs, config.rerun)
         if "paper" in config.sets:
             collect_paper_numbers(out, config.rerun)
+            progress.update("Li-Qin against the number of fingers")
+            collect_liqin(out, config.rerun, algs)
         progress.update("done")
         finished = True
     finally:

@@ -13,6 +13,7 @@ from gfobench.report.about import columns_section, metadata_section, settings_se
 from gfobench.report.data import Stored, load
 from gfobench.report.figures import figures
 from gfobench.report.hosts import hosts_section
+from gfobench.report.liqin import liqin_section
 from gfobench.report.paper import paper_section
 from gfobench.report.results import finger_tables, status_tables
 from gfobench.report.special import near_singular_section, scaling_section
@@ -39,6 +40,7 @@ def render(data: Stored, figs: Sequence[tuple[str, str]], out: Path | None = Non
         summary_section(data),
         "", trajectory_sections(data),
         "", paper_section(data, out) if out is not None else "",
+        "", liqin_section(out),
         "", finger_tables(data),
         "", status_tables(data),
         "", scaling_section(data),

@@ -14,6 +14,7 @@ from gfobench.report.data import (
     profile_costs,
     table_i_period,
 )
+from gfobench.report.liqin import liqin_figure
 from gfobench.report.special import scaling_fit
 
 
@@ -70,6 +71,10 @@ def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
         "max-det algorithms (solid) coincide; dashed: baselines that minimize other costs "
         "(" + ", ".join(baselines) + ").  The feasible points of htl-phase1 and gradient "
         "are not drawn.")
+    add("liqin.png", liqin_figure(out),
+        "Li-Qin's on-line saving: time with the full projection over time with the block "
+        "inverse, against the number of fingers, for the projection alone (solid) and the "
+        "whole BHM solve (dashed), all-PCWF and all-SFCE sphere grasps.")
     sc = res[(res["set"] == "scaling") & (res["settings"] == setting)]
     add("scaling.png", not sc.empty and plots.scaling(scaling_fit(sc), out / "scaling.png", algs),
         "Median time per solve against the number of contacts, log-log, on the scaling set "

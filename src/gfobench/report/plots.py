@@ -289,3 +289,24 @@ def scaling(fits: dict, path: Path, algorithms: Sequence[str]) -> bool:
     _outside_legend(ax)
     ax.set_title("Time per solve against the number of contacts (scaling set)")
     return _save(fig, path)
+
+
+@_styled
+def liqin(rows: list[dict], path: Path) -> bool:
+    """Full / Li-Qin time ratio against fingers, projection and whole solve, per model."""
+    fig, ax = _subplots(figsize=(7.6, 4.0))
+    for i, (model, what, key_a, key_b) in enumerate(
+            [(m, w, f"{w}_full_s", f"{w}_liqin_s") for m in ("PCWF", "SFCE")
+             for w in ("projection", "solve")]):
+        d = sorted((r for r in rows if r["model"] == model), key=lambda r: r["fingers"])
+        if not d:
+            continue
+        ax.plot([r["fingers"] for r in d], [r[key_a] / r[key_b] for r in d],
+                marker=_MARKERS[i], label=f"{model}: {what}", **_style(i, dashed=what == "solve"))
+    ax.set_yscale("log")
+    ax.axhline(1.0, color="k", lw=0.6, ls=":")
+    ax.set_xlabel("fingers")
+    ax.set_ylabel("time full / time Li-Qin")
+    _outside_legend(ax)
+    ax.set_title("Li-Qin's on-line saving against the number of fingers")
+    return _save(fig, path)
