@@ -24,7 +24,7 @@ grasp = st.builds(lambda cs, w: GraspProblem(tuple(cs), w),
                   st.lists(contact, min_size=1, max_size=5),
                   st.lists(st.floats(-20, 20), min_size=6, max_size=6))
 
-ALGORITHMS = ["liu-li", "htl", "bhm-liqin", "socp-clarabel", "qp-proxsuite"]
+ALGORITHMS = ["maxdet-kkt", "liu-li", "htl", "bhm-liqin", "socp-clarabel", "qp-proxsuite"]
 
 
 @settings(max_examples=30, deadline=None, derandomize=True,
@@ -33,7 +33,7 @@ ALGORITHMS = ["liu-li", "htl", "bhm-liqin", "socp-clarabel", "qp-proxsuite"]
 def test_every_grasp_gets_a_status_and_claims_are_verified(problem):
     ref = reference_optimum(problem)
     for name in ALGORITHMS:
-        r = algorithms.get(name).solve(problem, time_limit=2.0)
+        r = algorithms.get(name).solve(problem, time_limit=0.3)
         assert r.status in STATUSES, (name, r.status, r.message)
         assert not math.isnan(r.objective)
         if r.status in ("optimal", "infeasible"):

@@ -14,7 +14,7 @@ def _row(problem: str, algorithm: str, time_s: float, host: str, workers: int) -
             "algorithm": algorithm, "settings": "mid", "repetition": 0, "status": "optimal",
             "verified": True, "iterations": 5, "time_s": time_s, "setup_s": 0.0,
             "solve_s": time_s, "objective": 1.0, "gap": 1e-9, "balance_residual": 0.0,
-            "cone_margin": 0.1, "seed": 0, "message": "", "harness_error": "",
+            "cone_margin": 0.1, "seed": 0, "message": "", "harness_error": "", "force_max": 1.0,
             "host": host, "host_workers": workers}
 
 
