@@ -289,3 +289,12 @@ def test_any_grasp_is_solved_or_certified_or_left_open(problem):
         assert check_certificate(problem, r.certificate) and ref is None
     else:  # only where the open cones miss G x = f_o but no strict certificate exists
         assert ref is None, (r.status, r.message)
+
+
+def test_every_scaling_grasp_reaches_the_reference_optimum():
+    from gfobench.problems.generators import SCALING_CONTACTS
+
+    for p in generate("scaling", len(SCALING_CONTACTS), 3):
+        r = gfobench.solve(p, "maxdet-kkt", tol=1e-9)
+        v = verify(p, r, reference_optimum(p), tol=1e-9)
+        assert r.status == "optimal" and v.verified, (p.name, r.message)

@@ -66,3 +66,18 @@ def test_gradient_solver_returns_strictly_feasible_point():
         assert r.status == "feasible"  # a feasibility method: a point, not an optimum
         assert p.min_eig(r.x) > 0
         np.testing.assert_allclose(p.G @ r.x, p.wrench, atol=1e-10)
+
+
+def test_liu_li_paper_runs_algorithm_1_from_zero_as_printed():
+    """liu-li-paper: where phase I is singular, Algorithm 1 starts at y(0) = 0 (Example 2)
+    and still reaches the verified max-det optimum of Example 1; liu-li starts at the rank
+    test's direction and needs no ascent step."""
+    p = example1()
+    paper = gfobench.solve(p, "liu-li-paper")
+    ours = gfobench.solve(p, "liu-li")
+    assert "initial point by gradient (0 it)" in ours.message  # y_I: no ascent needed
+    assert "initial point by gradient" in paper.message and "(0 it)" not in paper.message
+    assert paper.status == ours.status == "optimal"
+    ref = gfobench.reference_optimum(p)
+    assert gfobench.verify(p, paper, ref, tol=1e-9).verified
+    assert abs(paper.objective - ours.objective) < 1e-8

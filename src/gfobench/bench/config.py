@@ -11,7 +11,7 @@ GRID_SETS: tuple[str, ...] = ("paper", "random", "singular", "infeasible", "scal
                                "near-singular")
 ALL_SETS: tuple[str, ...] = GRID_SETS + ("trajectory",)
 #: algorithms whose per-iteration forces make the convergence plots (paper Figs. 7-8)
-CONVERGENCE_ALGORITHMS: tuple[str, ...] = ("htl", "liu-li")
+CONVERGENCE_ALGORITHMS: tuple[str, ...] = ("htl", "bhm-liqin", "maxdet-kkt")
 USER_SET = "user"  # the set of the problems read from --problems files
 
 

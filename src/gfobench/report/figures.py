@@ -32,8 +32,12 @@ def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
 
     conv = data.convergence[data.convergence["problem"] == "experiment"]
     add("convergence_forces.png", plots.convergence_forces(conv, out / "convergence_forces.png"),
-        "Contact forces per Newton iteration on the experiment grasp (paper Figs. 7-8a); "
-        "solid: " + ", dashed: ".join(dict.fromkeys(conv["algorithm"])) + ".")
+        "Contact forces per iteration at the experiment's start (paper Figs. 7-8a), one "
+        "line style per algorithm ("
+        + ", ".join(f"{a}: {ls}" for a, ls in zip(dict.fromkeys(conv["algorithm"]),
+                                                 ("solid", "dashed", "dotted", "dash-dot"),
+                                                 strict=False))
+        + "); iterations on a symlog axis (BHM's flow takes many more steps).")
     add("convergence_cost.png", plots.convergence_cost(conv, out / "convergence_cost.png"),
         "The cost phi per iteration on the experiment grasp and its distance to the optimum "
         "(paper Fig. 8b).")

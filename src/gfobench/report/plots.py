@@ -69,18 +69,21 @@ def convergence_forces(conv: pd.DataFrame, path: Path) -> bool:
     fig, axes = _subplots(1, k, figsize=(3.4 * k, 3.0), sharex=True)
     axes = np.atleast_1d(axes)
     names = ("$x_{t1}$", "$x_{t2}$", "$x_n$")
+    lines = ("-", "--", ":", "-.")
     for ai, a in enumerate(algs):
         d = conv[conv["algorithm"] == a].sort_values("iteration")
         X = np.vstack(d["x"].to_numpy())
         for f in range(k):
             for c in range(3):
-                axes[f].plot(d["iteration"], X[:, 3 * f + c], marker="o" if ai == 0 else "x",
-                             ms=3, label=f"{names[c]} ({a})", **_style(c, dashed=ai > 0))
+                axes[f].plot(d["iteration"], X[:, 3 * f + c], marker=_MARKERS[ai], ms=3,
+                             color=_style(c)["color"], linestyle=lines[ai % len(lines)],
+                             label=f"{names[c]} ({a})")
     for f, ax in enumerate(axes):
         ax.set_title(f"finger {f + 1}")
         ax.set_xlabel("iteration")
+        ax.set_xscale("symlog", linthresh=10)
     axes[0].set_ylabel("force component [N]")
-    axes[-1].legend(fontsize=7)
+    _outside_legend(axes[-1])
     fig.suptitle("Convergence of the contact forces on the experiment grasp")
     return _save(fig, path)
 
