@@ -30,23 +30,7 @@ def ensure_fresh(dispatcher) -> bool:
     were written; True if it deleted them.  Call before any kernel is loaded."""
     cache = getattr(dispatcher, "_cache", None)
     path = getattr(cache, "_cache_path", None)
-    if path is None:
-        return False
-    path, digest = Path(path), sources_digest()
-    stamp = path / STAMP
-    try:
-        if stamp.read_text() == digest:
-            return False
-    except OSError:
-        pass
-    try:
-        for f in list(path.glob("*.nbi")) + list(path.glob("*.nbc")):
-            f.unlink(missing_ok=True)
-        path.mkdir(parents=True, exist_ok=True)
-        stamp.write_text(digest)
-    except OSError:  # a read-only install: numba then caches elsewhere or not at all
-        return False
-    return True
+    return False if path is None else ensure_fresh_dir(Path(path))
 
 
 def ensure_fresh_dir(path: Path = HERE / "__pycache__") -> bool:
