@@ -12,7 +12,9 @@ latency exceeds the period is a deadline miss: counted, never hidden by a lower 
 A pass that runs longer than ``config.trajectory_cap_s`` of wall time stops there (its rows
 are kept and the report marks it cut); a later run of the same directory resumes it.
 Reference optima (shared by every algorithm) are computed every ``REFERENCE_EVERY_S`` of
-trajectory time; only there is a gap measured.
+trajectory time; only there is a result verified and a gap measured (every other step's
+status is the claim the harness checked for balance and cones).  Each pass starts with one
+unrecorded warm-up step (compiled code, caches).
 """
 
 from __future__ import annotations
@@ -123,15 +125,21 @@ def controller_for(solver: Solver, setting: Setting, k: int) -> GraspController:
                            max_iter=setting.max_iter, time_limit=setting.time_limit)
 
 
+def reference_key(traj: Trajectory, step: int) -> tuple:
+    """A step's reference is the reference of this trajectory's step (the motion depends on
+    the rate: a 70 ms sampling ends its 8 s at its last step)."""
+    return ("trajectory", round(1.0 / traj.rate, 9), step)
+
+
 def _check(refs: ReferenceCache, traj: Trajectory, step: int, result, setting: Setting,
            with_reference: bool) -> Check:
-    """Verified against the step's reference where one is computed, else balance/cones."""
+    """At a reference step: verified against the step's reference optimum.  Elsewhere the
+    status is the harness-checked claim (balance and cones in ``Solver.solve``), not
+    verified: the independent check costs more than a fast step and would cut the pass."""
+    if not with_reference:
+        return Check(str(result.status), False, math.nan, math.nan, math.nan)
     problem = traj.problem(step)
-    key = ("trajectory", round(step / traj.rate, 6))
-    entry = refs.get(key, problem) if with_reference else None
-    c = check(problem, result, entry, setting.tol)
-    return c if entry is not None else Check(c.status, False, c.gap, c.balance_residual,
-                                             c.cone_margin, c.harness_error)
+    return check(problem, result, refs.get(reference_key(traj, step), problem), setting.tol)
 
 
 def reference_step(traj: Trajectory, step: int) -> bool:
@@ -144,6 +152,8 @@ def run_pass(plan: TrajectoryPlan, p: Pass, solver: Solver, refs: ReferenceCache
     """Run one algorithm along the trajectory; rows go to the plan's table."""
     s, traj = plan.setting, plan.trajectory(p.period_s)
     ctl = controller_for(solver, s, traj.start.shape[0])
+    P0, N0, T0 = traj.contact_arrays(p.resume_at)
+    ctl.step(P0, N0, traj.wrench, T0)  # warm-up, not recorded: compiled code, caches
     ctl.x_prev = p.x_prev if p.mode == "warm" else None
     wrench, times = traj.wrench, traj.times
     label = f"trajectory: {p.algorithm} {p.mode} @ {1.0 / p.period_s:g} Hz"
@@ -205,4 +215,4 @@ def prepare_references(plan: TrajectoryPlan, refs: ReferenceCache) -> None:
         traj = plan.trajectory(period)
         for step in range(len(traj)):
             if reference_step(traj, step):
-                refs.get(("trajectory", round(step / traj.rate, 6)), traj.problem(step))
+                refs.get(reference_key(traj, step), traj.problem(step))
