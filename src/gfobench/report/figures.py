@@ -17,11 +17,14 @@ from gfobench.report.data import (
 from gfobench.report.liqin import liqin_figure
 from gfobench.report.special import scaling_fit
 
+#: the algorithms the paper reviews (its Table I and Algorithms 1-2), for the figures' panels
+PAPER_FAMILY = ("htl", "liu-li", "liu-li-paper", "bhm", "bhm-liqin", "bhm-paper",
+                "bhm-liqin-paper")
+
 
 def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
     """Draw every figure the data allows; (file name, caption) of each."""
     algs = data.algorithms()
-    info = data.algorithm_info()
     res, traj = data.results, data.trajectory
     setting = primary_setting(data)
     made: list[tuple[str, str]] = []
@@ -48,24 +51,34 @@ def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
     add("gradient_lambda.png", plots.gradient_lambda(gp, out / "gradient_lambda.png"),
         "lambda_min(Q~(y)) along Algorithm 1 on Example 1 (paper Fig. 4b).")
     rs = res[(res["settings"] == setting) & res["set"].isin(FINGER_SETS)]
-    add("time_vs_fingers.png", plots.time_vs_fingers(rs, out / "time_vs_fingers.png", algs),
-        f"Time per solve against the number of fingers, setting `{setting}`, random grasps: "
-        "median over every solve, band p5-p95; log scale.")
-    costs, names = profile_costs(res[res["settings"] == setting], algs)
-    dashed = [a for a in names if not info.get(a, {}).get("maxdet", True)]
+    maxdet, baselines = data.maxdet(), data.baselines()
+    paper = [a for a in maxdet if a in PAPER_FAMILY]
+    ours = [a for a in maxdet if a not in PAPER_FAMILY]
+    feas = [a for a in algs if a not in maxdet and a not in baselines]
+    add("time_vs_fingers.png", plots.time_vs_fingers(
+        rs, out / "time_vs_fingers.png",
+        [("the paper's algorithms (max-det)", paper),
+         ("gfobench's and the conic max-det solvers", ours),
+         ("feasibility methods and other objectives", feas + baselines)]),
+        f"Cold solve time against the number of fingers, setting `{setting}`, random grasps: "
+        "median over every solve with a whisker to p95, one panel per family; log scale.")
+    costs, names = profile_costs(res[res["settings"] == setting], maxdet)
     add("performance_profile.png",
-        plots.profile(costs, names, out / "performance_profile.png", dashed),
-        f"Dolan-More performance profile of the solve time over every problem of the grid, "
-        f"setting `{setting}`: rho(tau) is the share of problems an algorithm solves "
-        "(verified) within tau times the fastest verified algorithm.  Dashed: algorithms "
-        "that do not minimize phi (their success means a verified feasible point).")
+        plots.profile(costs, names, out / "performance_profile.png"),
+        "Dolan-More performance profile of the solve time among the max-det algorithms (the "
+        f"same problem and optimum) over every problem of the grid, setting `{setting}`: "
+        "rho(tau) is the share of problems an algorithm solves (verified) within tau times "
+        "the fastest verified max-det algorithm.")
+    costs_b, names_b = profile_costs(res[res["settings"] == setting], baselines)
+    add("performance_profile_baselines.png",
+        plots.profile(costs_b, names_b, out / "performance_profile_baselines.png"),
+        "The same profile among the baselines of other objectives (minimum normal force on "
+        "the exact cones; minimum-norm forces on inscribed pyramids), on their own.")
     add("trajectory_latency.png",
         plots.trajectory_latency(traj, out / "trajectory_latency.png", algs, data.deadline_s),
         "Distribution of the per-step latency along the trajectory at 1 kHz, kinematics "
         "included, warm and cold (empirical CDF; the marker is the median, the dotted line "
         "the 1 ms deadline).")
-    maxdet = data.maxdet()
-    baselines = data.baselines()
     add("trajectory_forces.png",
         plots.trajectory_forces(traj[(traj["mode"] == "warm")
                                      & np.isclose(1.0 / traj["rate_hz"], table_i_period(data))],

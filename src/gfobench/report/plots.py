@@ -142,29 +142,35 @@ def gradient_lambda(path_df: pd.DataFrame, path: Path) -> bool:
 
 
 @_styled
-def time_vs_fingers(res: pd.DataFrame, path: Path, algorithms: Sequence[str]) -> bool:
-    """Median solve time per number of fingers, p5-p95 band, log scale."""
-    if res.empty:
+def time_vs_fingers(res: pd.DataFrame, path: Path,
+                    families: Sequence[tuple[str, Sequence[str]]]) -> bool:
+    """Median solve time per number of fingers with p95 whiskers, one panel per family of
+    algorithms (the paper's, gfobench's, the baselines), log scale."""
+    families = [(t, [a for a in algs if (res["algorithm"] == a).any()]) for t, algs in families]
+    families = [(t, algs) for t, algs in families if algs]
+    if res.empty or not families:
         return False
-    fig, ax = _subplots(figsize=(8.2, 4.2))
-    for i, a in enumerate(algorithms):
-        d = res[res["algorithm"] == a]
-        if d.empty:
-            continue
-        g = d.groupby("fingers")["time_s"]
-        ks = np.array(sorted(g.groups))
-        med = g.median().reindex(ks).to_numpy() * 1e3
-        lo = g.quantile(0.05).reindex(ks).to_numpy() * 1e3
-        hi = g.quantile(0.95).reindex(ks).to_numpy() * 1e3
-        st = _style(i)
-        ax.plot(ks, med, marker="o", ms=3, label=a, **st)
-        ax.fill_between(ks, lo, hi, color=st["color"], alpha=0.08, lw=0)
-    ax.set_yscale("log")
-    ax.set_xlabel("number of fingers")
-    ax.set_ylabel("time per solve [ms]")
-    ax.set_xticks(sorted(res["fingers"].unique()))
-    _outside_legend(ax)
-    ax.set_title("Solve time against the number of fingers (median, p5-p95)")
+    fig, axes = _subplots(1, len(families), figsize=(4.2 * len(families) + 1.8, 4.2),
+                          sharey=True)
+    axes = np.atleast_1d(axes)
+    ks_all = sorted(res["fingers"].unique())
+    for ax, (title, algs) in zip(axes, families, strict=True):
+        for i, a in enumerate(algs):
+            g = res[res["algorithm"] == a].groupby("fingers")["time_s"]
+            ks = np.array(sorted(g.groups))
+            med = g.median().reindex(ks).to_numpy() * 1e3
+            hi = g.quantile(0.95).reindex(ks).to_numpy() * 1e3
+            off = (i - (len(algs) - 1) / 2) * 0.06  # side by side: whiskers do not overlap
+            st = _style(i)
+            ax.errorbar(ks + off, med, yerr=[np.zeros_like(med), hi - med], marker=_MARKERS[i],
+                        ms=4, capsize=2, lw=1.2, label=a, **st)
+        ax.set_yscale("log")
+        ax.set_xticks(ks_all)
+        ax.set_xlabel("number of fingers")
+        ax.set_title(title, fontsize=9)
+        ax.legend(fontsize=7, loc="upper left")
+    axes[0].set_ylabel("time per solve [ms] (median, whisker to p95)")
+    fig.suptitle("Cold solve time against the number of fingers (random grasps)")
     return _save(fig, path)
 
 
