@@ -24,7 +24,9 @@ grasp = st.builds(lambda cs, w: GraspProblem(tuple(cs), w),
                   st.lists(contact, min_size=1, max_size=5),
                   st.lists(st.floats(-20, 20), min_size=6, max_size=6))
 
-ALGORITHMS = ["maxdet-kkt", "liu-li", "htl", "bhm-liqin", "socp-clarabel", "qp-proxsuite"]
+# qp-proxsuite is left out: proxsuite can hang inside one call on such grasps (seen here;
+# the fuzz script runs it under a watchdog, see gfobench.reliability)
+ALGORITHMS = ["maxdet-kkt", "liu-li", "htl", "bhm-liqin", "socp-clarabel"]
 
 
 @settings(max_examples=30, deadline=None, derandomize=True,
