@@ -52,12 +52,12 @@ def figures(data: Stored, out: Path) -> list[tuple[str, str]]:
         "lambda_min(Q~(y)) along Algorithm 1 on Example 1 (paper Fig. 4b).")
     rs = res[(res["settings"] == setting) & res["set"].isin(FINGER_SETS)]
     maxdet, baselines = data.maxdet(), data.baselines()
-    paper = [a for a in maxdet if a in PAPER_FAMILY]
+    paper = [a for a in algs if a in PAPER_FAMILY]
     ours = [a for a in maxdet if a not in PAPER_FAMILY]
-    feas = [a for a in algs if a not in maxdet and a not in baselines]
+    feas = [a for a in algs if a not in maxdet and a not in baselines and a not in paper]
     add("time_vs_fingers.png", plots.time_vs_fingers(
         rs, out / "time_vs_fingers.png",
-        [("the paper's algorithms (max-det)", paper),
+        [("the paper's algorithms (BHM *-paper: inverse barrier)", paper),
          ("gfobench's and the conic max-det solvers", ours),
          ("feasibility methods and other objectives", feas + baselines)]),
         f"Cold solve time against the number of fingers, setting `{setting}`, random grasps: "
