@@ -74,7 +74,7 @@ def test_boundary_point_passes_for_a_non_strict_baseline():
     r = gfobench.solve(p, "socp-clarabel")
     v = verify(p, r, reference_optimum(p), tol=1e-6)
     assert r.status == "optimal" and v.verified and v.status == "optimal"
-    assert math.isinf(r.objective) or r.objective > 15.0723
+    assert math.isinf(r.objective) or r.objective > 15.0723  # derived, not printed
     np.testing.assert_allclose(r.x.reshape(3, 3)[:, 2].sum(), 20.0, rtol=1e-6)  # 3T/mu
 
 

@@ -82,10 +82,10 @@ def test_cvxpy_clarabel_reproduces_example1():
     r = get("cvxpy-clarabel").solve(p, tol=1e-11)
     assert r.status == "optimal"
     x = r.x.reshape(3, 3)
-    np.testing.assert_allclose(x[:, 2], 7.909, atol=5e-4)  # conventions.md section 6
+    np.testing.assert_allclose(x[:, 2], 7.909, atol=5e-4)  # derived, not printed
     np.testing.assert_allclose(x[:, 0], -3.333, atol=5e-4)
     np.testing.assert_allclose(x[:, 1], 0.0, atol=1e-6)
-    assert r.objective == pytest.approx(15.0723, abs=5e-5)
+    assert r.objective == pytest.approx(15.0723, abs=5e-5)  # derived, not printed
     a, phi = _phi_star_example1()
     assert r.objective == pytest.approx(phi, abs=1e-9)
     np.testing.assert_allclose(x[:, 2], a, rtol=1e-6)

@@ -133,9 +133,9 @@ def test_example1_reaches_the_papers_maxdet_optimum(algorithm):
     p = example1()
     r = algorithms.get(algorithm, record=True).solve(p)
     assert r.status == "optimal", r.message
-    np.testing.assert_allclose(r.x[p.normal_index], 7.909, atol=5e-4)
+    np.testing.assert_allclose(r.x[p.normal_index], 7.909, atol=5e-4)  # derived, not printed
     np.testing.assert_allclose(r.x[p.normal_index - 2], -10 / 3, atol=1e-6)  # along t1
-    assert r.objective == pytest.approx(15.0723, abs=5e-5)
+    assert r.objective == pytest.approx(15.0723, abs=5e-5)  # derived, not printed
     assert r.own_objective == pytest.approx(r.objective, abs=1e-9)
     ref = reference_optimum(p)
     assert abs(r.objective - ref.phi) <= 1e-6 * abs(ref.phi)

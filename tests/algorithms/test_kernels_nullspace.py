@@ -118,7 +118,7 @@ def test_example1_liu_li_chain_reaches_the_closed_form_optimum():
     out = newton.maxdet_newton(p.lmi, p.x0, p.V, p.weights, gr.y, deadline=Deadline(None),
                                 **NEWTON)
     assert out.status == "optimal"
-    np.testing.assert_allclose(out.x.reshape(3, 3)[:, 2], 7.909, atol=5e-4)
+    np.testing.assert_allclose(out.x.reshape(3, 3)[:, 2], 7.909, atol=5e-4)  # derived, not printed
     assert p.objective(out.x) == pytest.approx(15.072286, abs=1e-6)
 
 

@@ -48,7 +48,7 @@ def test_example1_reproduces_the_derived_optimum(solver):
     r = solver.solve(example1())
     assert r.status == "optimal"
     xs = r.x.reshape(3, 3)
-    np.testing.assert_allclose(xs[:, 2], 7.909, atol=5e-4)  # normal forces
+    np.testing.assert_allclose(xs[:, 2], 7.909, atol=5e-4)  # derived, not printed
     np.testing.assert_allclose(xs[:, 0], -10 / 3, atol=1e-9)  # along t1 (world z)
     np.testing.assert_allclose(xs[:, 1], 0.0, atol=1e-9)
     assert r.objective == pytest.approx(15.072286, abs=1e-6)

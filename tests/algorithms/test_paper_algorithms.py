@@ -29,10 +29,10 @@ def test_example1_maxdet_optimum_matches_paper(algorithm):
     r = gfobench.solve(p, algorithm)
     assert r.status == "optimal"
     xs = r.x.reshape(3, 3)
-    np.testing.assert_allclose(xs[:, 2], 7.909, atol=5e-4)  # normal forces
+    np.testing.assert_allclose(xs[:, 2], 7.909, atol=5e-4)  # derived, not printed
     np.testing.assert_allclose(xs[:, 0], -10 / 3, atol=1e-6)  # along t1 (world z)
     np.testing.assert_allclose(xs[:, 1], 0.0, atol=1e-6)
-    assert r.objective == pytest.approx(15.0723, abs=1e-4)
+    assert r.objective == pytest.approx(15.0723, abs=1e-4)  # derived, not printed
 
 
 def test_htl_phase1_is_singular_on_example1_while_liu_li_solves_it():

@@ -46,6 +46,7 @@ def test_solve_singular_grasp_with_htl_exits_1(tmp_path, capsys):
     code, out, _ = _run(capsys, "solve", path, "-a", "htl", "--json")
     assert code == 1 and json.loads(out)["status"] == "singular"
     code, out, _ = _run(capsys, "solve", path, "--json")
+    # derived by gfobench (closed form), not printed in the paper
     assert code == 0 and json.loads(out)["objective"] == pytest.approx(15.0723, abs=1e-4)
 
 
@@ -84,4 +85,4 @@ def test_solve_unknown_algorithm_exits_2(tmp_path, capsys):
 
 def test_solve_human_output_names_every_contact(tmp_path, capsys):
     code, out, _ = _run(capsys, "solve", _write(tmp_path, example1().to_dict()))
-    assert code == 0 and "optimal" in out and "7.909" in out
+    assert code == 0 and "optimal" in out and "7.909" in out  # derived, not printed
