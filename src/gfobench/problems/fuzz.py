@@ -11,10 +11,13 @@ has 1 to 8 contacts mixing FPC, PCWF and SFCE.  The categories:
   by 0 or 1e-12..1e-3 of the size;
 - ``duplicate``: exact copies of contacts (the same point and normal, the model and mu
   kept or redrawn);
-- ``mu``: mu log-uniform in [1e-3, 10] (per contact, or one value for all);
-- ``geometry``: the object scaled to a size log-uniform in [1 mm, 10 m] (torques and the
-  torsional coefficients, lengths, scale with it);
-- ``wrench``: |f_o| log-uniform in [1e-9 N, 1e6 N] (5 % exactly zero);
+- ``mu``: mu in [1e-3, 10] (per contact, or one value for all);
+- ``geometry``: the object scaled to a size in [1 mm, 10 m] (torques and the torsional
+  coefficients, lengths, scale with it);
+- ``wrench``: |f_o| in [1e-9 N, 1e6 N] (5 % exactly zero);
+
+  these three draw log-uniformly with the extremes weighted (``extreme``: a third of the
+  draws in the lowest, a third in the highest decades);
 - ``edge-in`` / ``edge-out``: one-sided grasps (not force closure: a box's face or a
   sphere's cap) and a wrench on the segment from a holdable wrench w_in to an unholdable
   one, at s* (1 - delta) (strictly holdable) or s* (1 + delta) (not holdable), s* the edge
@@ -69,6 +72,18 @@ Contacts = list[Contact]
 
 def log_uniform(rng: np.random.Generator, lo: float, hi: float) -> float:
     return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+
+
+def extreme(rng: np.random.Generator, lo: float, hi: float) -> float:
+    """Log-uniform in [lo, hi], but the extremes weighted: a third of the draws in the
+    lowest and a third in the highest 2/15 of the log range (at least one decade)."""
+    width = max(math.log(hi / lo) * 2 / 15, math.log(10.0))
+    u = rng.uniform()
+    if u < 1 / 3:
+        return log_uniform(rng, lo, min(hi, lo * math.exp(width)))
+    if u < 2 / 3:
+        return log_uniform(rng, max(lo, hi * math.exp(-width)), hi)
+    return log_uniform(rng, lo, hi)
 
 
 def _models(rng: np.random.Generator, k: int) -> list[ContactModel]:
@@ -151,15 +166,15 @@ def _duplicate(rng: np.random.Generator) -> tuple[Contacts, np.ndarray]:
 
 def _mu(rng: np.random.Generator) -> tuple[Contacts, np.ndarray]:
     base = _base(rng)
-    common = log_uniform(rng, *MU_FUZZ) if rng.uniform() < 0.3 else None
-    contacts = [_copy(c, mu=common or log_uniform(rng, *MU_FUZZ), index=j)
+    common = extreme(rng, *MU_FUZZ) if rng.uniform() < 0.3 else None
+    contacts = [_copy(c, mu=common or extreme(rng, *MU_FUZZ), index=j)
                 for j, c in enumerate(base.contacts)]
     return contacts, base.wrench
 
 
 def _geometry(rng: np.random.Generator) -> tuple[Contacts, np.ndarray]:
     base = _base(rng)
-    f = log_uniform(rng, *SIZE_FUZZ) / _size(base)
+    f = extreme(rng, *SIZE_FUZZ) / _size(base)
     contacts = [_copy(c, position=f * c.position, mu_t=(c.mu_torsion or 0.01) * f, index=j)
                 for j, c in enumerate(base.contacts)]
     w = base.wrench.copy()
@@ -175,7 +190,7 @@ def _wrench(rng: np.random.Generator) -> tuple[Contacts, np.ndarray]:
         w = base.wrench.copy()
     else:
         w = np.concatenate((unit_vector(rng), _size(base) * rng.normal(size=3)))
-    return list(base.contacts), w * (log_uniform(rng, *WRENCH_FUZZ) / np.linalg.norm(w))
+    return list(base.contacts), w * (extreme(rng, *WRENCH_FUZZ) / np.linalg.norm(w))
 
 
 def _one_sided(rng: np.random.Generator, k: int) -> tuple[Contacts, float]:

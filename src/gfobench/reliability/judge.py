@@ -5,8 +5,10 @@ The checks (``GraspProblem`` x, wrench f_o, grasp map G):
 
 - balance: r = ||G x - f_o|| against BALANCE_TOL ||f_o|| (relative to the wrench); when
   f_o = 0, against BALANCE_TOL ||G|| ||x|| (scaled by the forces).  A round-off floor
-  ROUNDOFF ||G|| ||x|| is always allowed (no computed x can do better than the backward
-  error of G x); rows that pass only thanks to it have ``balance_floor`` set.
+  ROUNDOFF ||G|| ||x|| (8 ulp) is always allowed: the residual of x ~ 1 N internal forces
+  for a 1e-9 N wrench cannot be computed more accurately (the null-space methods measure
+  at ~1 ulp there, the conic solvers at 14 to 1000); rows that pass only thanks to the
+  floor have ``balance_floor`` set.
 - cones: c = lambda_min(Q(x)) / max |diag Q(x)| (relative to the force scale).  A result
   that claims strictness (``result.strict``) needs c > STRICT_TOL and a finite phi; a
   non-strict one c >= -CONE_TOL.
@@ -43,7 +45,7 @@ from gfobench.verify import verify
 
 BALANCE_TOL = 1e-6
 REFERENCE_BALANCE_TOL = 1e-9  # the reference's own x (else it is re-balanced)
-ROUNDOFF = 1e3 * np.finfo(float).eps  # ~2.2e-13: the round-off floor, times ||G|| ||x||
+ROUNDOFF = 8 * np.finfo(float).eps  # ~1.8e-15: the round-off floor, times ||G|| ||x||
 STRICT_TOL = 1e-12  # lambda_min(Q) / max |diag Q| of a strictly feasible point
 CONE_TOL = 1e-7  # non-strict results: lambda_min(Q) / max |diag Q| >= -CONE_TOL
 GAP_REL = 1e-6
@@ -123,7 +125,12 @@ def grasp_fields(index: int, category: str, problem: GraspProblem) -> dict[str, 
             "wrench_norm": float(np.linalg.norm(problem.wrench)),
             "size": float(np.abs(problem.positions).max()),
             "mu_min": float(min((c.mu for c in problem.contacts if c.mu > 0), default=math.nan)),
-            "rank_G": problem.rank_G}
+            "rank_G": problem.rank_G, "cond_GGt": _cond(problem.G)}
+
+
+def _cond(G: np.ndarray) -> float:
+    s = np.linalg.svd(G, compute_uv=False)
+    return float((s[0] / s[-1]) ** 2) if s[-1] > 0 else math.inf
 
 
 def _checks(problem: GraspProblem, result: SolveResult, ref: ReferenceInfo) -> dict[str, Any]:
@@ -140,7 +147,7 @@ def _checks(problem: GraspProblem, result: SolveResult, ref: ReferenceInfo) -> d
     else:
         cone_ok = cone_rel >= -CONE_TOL
     out: dict[str, Any] = {
-        "balance_rel": balance_rel, "balance_abs": r,
+        "balance_rel": balance_rel, "balance_abs": r, "force_scale": float(np.linalg.norm(x)),
         "balance_floor": bool(balance_ok and r > BALANCE_TOL * scale),
         "cone_rel": cone_rel, "phi": phi, "balance_ok": balance_ok, "cone_ok": cone_ok,
     }

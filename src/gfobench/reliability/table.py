@@ -11,6 +11,8 @@ import pandas as pd
 #: columns of the table: name -> what it counts (over the rows of one algorithm/category)
 COLUMNS = {
     "grasps": "solves",
+    "feasible": "grasps with a reference optimum",
+    "solved_%": "verified on those, in percent",
     "optimal": "status optimal (claimed)",
     "verified": "optimal and verified",
     "false_opt": "optimal claimed, a check fails",
@@ -36,12 +38,16 @@ def frame(rows: Iterable[dict[str, Any]]) -> pd.DataFrame:
     return df
 
 
-def _counts(g: pd.DataFrame) -> dict[str, int]:
+def _counts(g: pd.DataFrame) -> dict[str, float]:
     v = g["verdict"]
     limit = pd.to_numeric(g["time_limit"], errors="coerce")
     late = g["wall_s"] > 1.2 * limit + 0.005
+    feasible = g["reference"] == "optimum"
     return {
         "grasps": len(g),
+        "feasible": int(feasible.sum()),
+        "solved_%": round(100.0 * float(((v == "verified") & feasible).sum())
+                          / max(1, int(feasible.sum())), 1),
         "optimal": int((g["status"] == "optimal").sum()),
         "verified": int((v == "verified").sum()),
         "false_opt": int((v == "false optimal").sum()),
