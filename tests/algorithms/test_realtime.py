@@ -101,3 +101,53 @@ def test_solve_batch_from_stacked_arrays_and_on_every_core():
     assert serial.objective[40] == pytest.approx(gfobench.reference_optimum(p).phi, abs=1e-5)
     with pytest.raises(InvalidProblem, match="template"):
         solve_batch(positions=P, normals=N, wrenches=F)
+
+
+# -- the harness's claim check on the compiled paths ------------------------------------------
+def test_compiled_claim_check_measures_what_the_harness_measures():
+    """kernels.claims.check_arrays (controller, batch) = algorithms.claims.evaluate."""
+    from gfobench.algorithms.claims import evaluate
+    from gfobench.algorithms.maxdet_kkt import flatten
+    from gfobench.kernels.claims import check_arrays
+
+    rng = np.random.default_rng(5)
+    for p in generate("random", 12, seed=9):
+        fl = flatten(p)
+        for x in (rng.normal(size=p.n), np.abs(rng.normal(size=p.n)) * 3.0):
+            out = np.empty(2)
+            check_arrays(p.G, p.wrench, p.positions, fl.model, fl.mu, fl.c, fl.off, fl.tau,
+                         x, out)
+            _, lam, bal = evaluate(p, x)
+            assert out[0] == pytest.approx(lam, rel=1e-12, abs=1e-14)
+            assert out[1] == pytest.approx(bal, rel=1e-12)
+
+
+def test_controller_fast_path_downgrades_a_refuted_claim(monkeypatch):
+    import gfobench.realtime.controller as ctl
+
+    traj = trajectory()
+    hand = GraspController(["PCWF"] * 3, 0.5)
+    P, N, T = traj.contact_arrays(10)
+    assert hand.step(P, N, traj.wrench, T).status == "optimal"
+    seen = []
+
+    def refute(lam, bal, strict, scale):
+        seen.append((lam, bal))
+        return "refuted for the test"
+
+    monkeypatch.setattr(ctl, "refuted_by", refute)
+    out = hand.step(P, N, traj.wrench, T)
+    assert out.status == "failed" and "refuted for the test" in out.message
+    assert out.x is None and hand.x_prev is None
+    lam, bal = seen[0]
+    assert lam > 0 and bal < 1e-10  # the measured values of a right answer reach the check
+
+
+def test_batch_downgrades_a_refuted_claim(monkeypatch):
+    import gfobench.realtime.batch as bt
+
+    problems = generate("random", 4, seed=2, fingers=(3,))
+    assert set(solve_batch(problems).status) == {"optimal"}
+    monkeypatch.setattr(bt, "strict_claims_hold", lambda lam, bal: np.zeros(lam.shape, bool))
+    out = solve_batch(problems)
+    assert set(out.status) == {"failed"} and np.isnan(out.x).all()

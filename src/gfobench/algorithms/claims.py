@@ -58,12 +58,21 @@ def refuted(problem: GraspProblem, x: np.ndarray, strict: bool,
     """Why the claim that ``x`` solves ``problem`` fails, or None when it holds (``values``:
     ``evaluate(problem, x)`` if already known)."""
     _, lam, bal = values if values is not None else evaluate(problem, x)
+    scale = float(np.max(np.abs(x[problem.normal_index]))) if x.size else 0.0
+    return refuted_by(lam, bal, strict, scale)
+
+
+def refuted_by(lam: float, bal: float, strict: bool, force_scale: float) -> str | None:
+    """``refuted`` from the measured lambda_min(Q(x)), relative balance and max |x_n|."""
     if not bal <= BALANCE_RTOL:
         return f"relative balance residual {bal:.1e} > {BALANCE_RTOL:g}"
     if strict and not lam > 0:
         return f"not strictly inside the cones (lambda_min(Q(x)) = {lam:.2e})"
-    if not strict:
-        scale = float(np.max(np.abs(x[problem.normal_index]))) if x.size else 0.0
-        if not lam >= -CONE_RTOL * max(scale, math.ulp(1.0)):
-            return f"outside the cones (lambda_min(Q(x)) = {lam:.2e})"
+    if not strict and not lam >= -CONE_RTOL * max(force_scale, math.ulp(1.0)):
+        return f"outside the cones (lambda_min(Q(x)) = {lam:.2e})"
     return None
+
+
+def strict_claims_hold(lam: np.ndarray, bal: np.ndarray) -> np.ndarray:
+    """``refuted_by(..., strict=True) is None``, elementwise (for batches)."""
+    return (bal <= BALANCE_RTOL) & (lam > 0)

@@ -39,3 +39,39 @@ def evaluate(blk, par, e0, G, f, rows, cols, x, out):
     scale = math.sqrt(f2) + math.sqrt(g2) * math.sqrt(x2)
     out[0], out[1] = phi, lam
     out[2] = math.sqrt(r2) / scale if scale > 0.0 else 0.0
+
+
+@njit(cache=True)
+def check_arrays(G, f, P, model, mu, c, off, tau, x, out):
+    """out = (lambda_min(Q(x)), relative balance) from the contact-model arrays of the
+    compiled paths (controller, batch): the measures of ``evaluate``, L = max |p_i|."""
+    n, k = x.shape[0], model.shape[0]
+    L = 0.0
+    for i in range(k):
+        L = max(L, math.sqrt(P[i, 0] ** 2 + P[i, 1] ** 2 + P[i, 2] ** 2))
+    if not L > 0.0:
+        L = 1.0
+    lam = np.inf
+    v = np.empty(4)
+    for i in range(k):
+        lam = min(lam, cones.min_eig(model[i], mu[i], c[i], x[off[i]:off[i + 1]], v))
+    r2, f2, g2, x2 = 0.0, 0.0, 0.0, 0.0
+    for j in range(6):
+        rj = 1.0 if j < 3 else 1.0 / L
+        s = -f[j]
+        for q in range(n):
+            s += G[j, q] * x[q]
+        r2 += (rj * s) ** 2
+        f2 += (rj * f[j]) ** 2
+    for q in range(n):
+        cq = 1.0
+        for t in tau:
+            if t == q:
+                cq = L
+        x2 += (x[q] / cq) ** 2
+        for j in range(6):
+            g = G[j, q] * (1.0 if j < 3 else 1.0 / L) * cq
+            g2 += g * g
+    scale = math.sqrt(f2) + math.sqrt(g2) * math.sqrt(x2)
+    out[0] = lam
+    out[1] = math.sqrt(r2) / scale if scale > 0.0 else 0.0

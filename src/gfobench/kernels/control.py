@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit, prange
 
 from gfobench.kernels import cones, kkt, units
+from gfobench.kernels.claims import check_arrays
 from gfobench.kernels.grasp import OK, grasp_map
 
 
@@ -38,7 +39,8 @@ def control_step(P, N, T, f_o, e0, model, mu, c, off, tau, x, tol, max_iter, G, 
 
 
 @njit(cache=True)
-def _one(b, P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ, W, BAD):
+def _one(b, P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ, W, BAD,
+         CHK):
     n = e0.shape[0]
     G = np.empty((6, n))
     frames = np.empty((model.shape[0], 3, 3))
@@ -58,18 +60,22 @@ def _one(b, P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ,
     INFO[b, :] = info
     W[b, :] = w
     OBJ[b] = phi(e0, model, mu, c, off, X[b])
+    check_arrays(G, F[b], P[b], model, mu, c, off, tau, X[b], CHK[b])
 
 
 @njit(cache=True)
-def solve_many(P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ, W, BAD):
+def solve_many(P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ, W, BAD,
+               CHK):
     """maxdet-kkt on B grasps of one contact-model list, one after another."""
     for b in range(P.shape[0]):
-        _one(b, P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ, W, BAD)
+        _one(b, P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ, W, BAD,
+             CHK)
 
 
 @njit(cache=True, parallel=True)
 def solve_many_parallel(P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ,
-                        W, BAD):
+                        W, BAD, CHK):
     """solve_many on every core (numba prange)."""
     for b in prange(P.shape[0]):
-        _one(b, P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ, W, BAD)
+        _one(b, P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ, W, BAD,
+             CHK)

@@ -20,8 +20,10 @@ import numpy as np
 
 from gfobench import algorithms
 from gfobench.algorithms.base import Solver, SolveResult, Status
+from gfobench.algorithms.claims import refuted_by
 from gfobench.algorithms.maxdet_kkt import KKT_MESSAGES, KKT_STATUS, MaxDetKKT
 from gfobench.errors import InvalidProblem
+from gfobench.kernels import claims as kclaims
 from gfobench.kernels import grasp as kgrasp
 from gfobench.kernels import kkt
 from gfobench.kernels.control import control_step, phi
@@ -106,6 +108,7 @@ class GraspController:
         self._rec = np.empty((0, self.n))
         self._nu, self._w = np.empty(6), np.empty(6)
         self._info = np.zeros(kkt.INFO_SIZE)
+        self._chk = np.empty(2)  # lambda_min(Q(x)), relative balance: the harness's check
         self._default_tol = self.solver.default_tol if tol is None else float(tol)
         self._default_iter = self.solver.default_max_iter if max_iter is None else max_iter
 
@@ -145,15 +148,21 @@ class GraspController:
             raise InvalidProblem(f"contact {int(self._bad[0])}: {_FIELD[code]}")
         kcode, it = int(self._info[kkt.I_STATUS]), int(self._info[kkt.I_ITER])
         status = Status(KKT_STATUS[kcode])
+        message = KKT_MESSAGES[kcode].format(dec=self._info[kkt.I_DEC], it=it,
+                                             res=self._info[kkt.I_RES],
+                                             rank=int(self._info[kkt.I_RANK]))
+        if status == Status.OPTIMAL:  # the harness's check of the claim, compiled
+            kclaims.check_arrays(self._G, f, P, self._model, self._mu, self._c, self._off,
+                                 self._tau, x, self._chk)
+            why = refuted_by(self._chk[0], self._chk[1], True, 0.0)
+            if why is not None:
+                status, message = Status.FAILED, f"claimed optimal, but {why}; {message}"
         t1 = time.perf_counter()
         if status != Status.OPTIMAL:
             self.x_prev = None
             cert = self._w.copy() if status == Status.INFEASIBLE else None
             res = self.solver._result(status, None, self._default_tol, iterations=it,
-                                      solve_s=t1 - t0, certificate=cert,
-                                      message=KKT_MESSAGES[kcode].format(
-                                          dec=self._info[kkt.I_DEC], res=self._info[kkt.I_RES],
-                                          it=it, rank=int(self._info[kkt.I_RANK])))
+                                      solve_s=t1 - t0, certificate=cert, message=message)
             return ControlStep(None, None, status, it, math.inf, t1 - t0, res.message, res)
         xs = x.copy()
         self.x_prev = xs
