@@ -13,10 +13,10 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "gfobench"
 #: a module may import from its own layer and the ones before it
 LAYERS = [
     {"gfobench.errors", "gfobench.version", "gfobench.threads"},
-    {"gfobench.problems", "gfobench.kernels"},
+    {"gfobench.problems", "gfobench.kernels", "gfobench.certificate"},
     {"gfobench.algorithms"},
     {"gfobench.realtime"},
-    {"gfobench.reference", "gfobench.verify", "gfobench.certificate", "gfobench.reliability"},
+    {"gfobench.reference", "gfobench.verify", "gfobench.reliability"},
     {"gfobench.bench"},
     {"gfobench.report"},
     {"gfobench.commands", "gfobench.cli"},

@@ -17,13 +17,13 @@ from gfobench.certificate import check_certificate
 from gfobench.problems.problem import GraspProblem
 from gfobench.reference import Reference
 
-BALANCE_TOL = 1e-6  # ||G x - f_o|| / (||f_o|| + ||G||_F ||x||): relative, unit-free
+BALANCE_TOL = 1e-6  # claims.relative_balance: relative, unit-free
 CONE_TOL = 1e-7  # non-strict solvers: lambda_min(Q(x)) >= -CONE_TOL * max(1, max x_n)
 
 
 @dataclass(frozen=True)
 class Verification:
-    balance_residual: float  # ||G x - f_o|| / (||f_o|| + ||G||_F ||x||); inf without x
+    balance_residual: float  # claims.relative_balance; inf without x
     cone_margin: float  # lambda_min(Q(x)); -inf without x
     soc_margin: float  # smallest x_n - ||x_t||_s over the contacts
     gap: float  # phi(x') - phi*, x' = x moved onto G x = f_o; inf outside the open cone

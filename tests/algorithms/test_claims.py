@@ -86,3 +86,45 @@ def test_scale_invariance_of_the_max_det_forces_for_a_unit_change():
         d = np.ones(p.n)
         d[p.torsion_index] = s  # x_tau is a moment: force x length
         np.testing.assert_allclose(r.x, w * d * base.x, rtol=1e-6, atol=1e-9 * w)
+
+
+class CertificateLiar(Solver):
+    """Claims infeasible with whatever certificate it is told."""
+
+    name = "certificate-liar"
+    description = "test double"
+    stopping = "none"
+
+    def __init__(self, w, **options):
+        super().__init__(**options)
+        self.w = w
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline):
+        return RunOutput(Status.INFEASIBLE, None, message="trust me", certificate=self.w)
+
+
+def test_an_infeasible_claim_with_a_false_certificate_is_failed():
+    p = experiment()  # feasible: no certificate can exist
+    r = CertificateLiar(-p.wrench / np.linalg.norm(p.wrench)).solve(p)
+    assert r.status == "failed" and "certificate" in r.message and "trust me" in r.message
+
+
+def test_a_true_certificate_passes_the_harness():
+    from gfobench.problems.generators import generate
+
+    p = generate("infeasible", 1, seed=3)[0]
+    w = gfobench.solve(p, algorithm="maxdet-kkt").certificate
+    assert w is not None
+    assert CertificateLiar(w).solve(p).status == "infeasible"
+
+
+def test_balance_floor_is_the_round_off_of_g_x():
+    """Internal forces of ~1 N for a 1e-9 N wrench: 1e-12 N off balance is refused (100x
+    the round-off of G x), 1e-17 N is accepted."""
+    p = experiment()
+    q = GraspProblem(p.contacts, p.wrench * 1e-9, None, p.name)
+    ref = reference_optimum(q)
+    assert ref is not None and relative_balance(q, ref.x) <= 1e-7
+    for off, ok in ((1e-12, False), (1e-17, True)):
+        d = q.G.T @ np.linalg.solve(q.G @ q.G.T, np.full(6, off))  # G d = (off, ..., off)
+        assert (relative_balance(q, ref.x + d) <= 1e-7) is ok, (off, relative_balance(q, ref.x + d))

@@ -26,6 +26,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from gfobench.algorithms.claims import evaluate, refuted
+from gfobench.certificate import check_certificate
 from gfobench.errors import InvalidOption
 from gfobench.problems.problem import GraspProblem
 
@@ -304,9 +305,14 @@ class Solver(ABC):
         values = evaluate(problem, x) if x is not None else None  # phi, lambda_min, balance
         if values is not None and status in (Status.OPTIMAL, Status.FEASIBLE):
             assert x is not None
-            why = refuted(problem, x, self.strict, values)  # the claim, in the problem's scale
+            why = refuted(problem, x, self.strict, values,  # the claim, in the problem's scale
+                          maxdet=self.maxdet and status == Status.OPTIMAL, tol=tol)
             if why is not None:
                 status, message = Status.FAILED, f"claimed {status}, but {why}; {message}"
+        if status == Status.INFEASIBLE and out.certificate is not None and not (
+                check_certificate(problem, out.certificate)):
+            status, message = Status.FAILED, ("claimed infeasible, but its certificate w fails "
+                                              f"the check (gfobench.certificate); {message}")
         history = [
             HistoryEntry(problem.objective(xk), el, problem.min_eig(xk)) for el, xk in out.iterates
         ]

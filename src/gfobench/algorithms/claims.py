@@ -3,9 +3,11 @@ claim leaves ``Solver.solve``: a result that says ``optimal`` (or ``feasible``) 
 balance the wrench and lie in the cones; otherwise it is downgraded to ``failed``.
 
 Both tests are relative, so units do not change the answer: the balance residual is
-||G x - f_o|| / (||f_o|| + ||G||_F ||x||) (the size of the terms summed: round-off is
-~1e-16 of it), with moments divided by the grasp's size L = max ||p_i|| (the moment rows
-of G and f_o, and the torsions x_tau), so that neither the force nor the length unit
+||G x - f_o|| / (||f_o|| + w ||G||_F ||x||), w = FLOOR_W = 7.3e-9 (so a claim needs
+||G x - f_o|| <= 1e-7 ||f_o|| + 8 ulp ||G|| ||x||: the wrench to 1e-7, and forces far
+larger than a tiny wrench to the round-off of G x), with moments divided by the grasp's
+size L = max ||p_i|| (the moment rows of G and f_o, and the torsions x_tau), so that
+neither the force nor the length unit
 changes it; the cone margin is lambda_min(Q(x)) (> 0 for strict solvers, >= -CONE_RTOL
 max|x_n| for boundary solvers).  ``gfobench.verify`` applies the same measures.
 """
@@ -17,11 +19,13 @@ import math
 import numpy as np
 
 from gfobench.kernels import claims as kclaims
+from gfobench.kernels import cones
 from gfobench.kernels.blocks import contact_arrays
+from gfobench.kernels.claims import BALANCE_RTOL, FLOOR_W, ROUNDOFF  # noqa: F401
 from gfobench.problems.problem import GraspProblem
 
-BALANCE_RTOL = 1e-7  # a claim off balance by more than this (relative) is refused
 CONE_RTOL = 1e-7  # boundary solvers: lambda_min(Q(x)) >= -CONE_RTOL max |x_n|
+GAP_RTOL = 1e-6  # max-det claims: the gap bound <= GAP_RTOL max(1, |phi|) + tol
 
 
 def _scales(problem: GraspProblem) -> tuple[np.ndarray, np.ndarray]:
@@ -47,19 +51,63 @@ def evaluate(problem: GraspProblem, x: np.ndarray) -> tuple[float, float, float]
     return float(out[0]), float(out[1]), float(out[2])
 
 
+def _model_arrays(problem: GraspProblem) -> tuple[np.ndarray, ...]:
+    """(model codes, mu, mu / mu_t, offsets) per contact in contact order (cached)."""
+    cached = problem.__dict__.get("_claim_models")
+    if cached is None:
+        model = np.array([cones.MODEL_CODE[m.value] for m in problem.models], dtype=np.int64)
+        c = np.array([ct.mu / ct.mu_torsion if ct.mu_torsion else 0.0
+                      for ct in problem.contacts])
+        off = np.zeros(problem.k + 1, dtype=np.int64)
+        off[1:] = np.cumsum([m.size for m in problem.models])
+        cached = (model, np.asarray(problem.mu, float), c, off)
+        problem.__dict__["_claim_models"] = cached
+    return cached
+
+
+def gap_bound(problem: GraspProblem, x: np.ndarray) -> float:
+    """An upper bound on phi(x) - phi* from the Newton decrement lambda of phi on the affine
+    set {G x = G x} (phi is self-concordant): -lambda - log(1 - lambda) for lambda < 1,
+    inf otherwise or outside the open cones.  Unit-free (the decrement is affine
+    invariant; moment rows are divided by L for the pseudo-inverse)."""
+    rows, _ = _scales(problem)
+    model, mu, c, off = _model_arrays(problem)
+    S, u, nu = np.empty((6, 6)), np.empty(6), np.zeros(6)
+    xc = np.ascontiguousarray(x, dtype=float)
+    args = (problem.G, rows, problem.weights, model, mu, c, off, xc, nu, S, u)
+    lam2 = kclaims.decrement_terms(*args)  # nu = 0: S and u = R G H^-1 g
+    if not math.isfinite(lam2):
+        return math.inf
+    S_pinv = np.linalg.pinv(S, rcond=1e-12, hermitian=True)
+    for _ in range(2):  # nu -> the least-squares multipliers, then refined once
+        nu += S_pinv @ u
+        lam2 = kclaims.decrement_terms(*args)
+    lam = math.sqrt(lam2)
+    return -lam - math.log1p(-lam) if lam < 1.0 else math.inf
+
+
 def relative_balance(problem: GraspProblem, x: np.ndarray) -> float:
-    """||G x - f_o|| / (||f_o|| + ||G||_F ||x||) in length-normalized units (moments / L);
-    0 for x = 0 and f_o = 0."""
+    """||G x - f_o|| / (||f_o|| + FLOOR_W ||G||_F ||x||) in length-normalized units
+    (moments / L); 0 for x = 0 and f_o = 0."""
     return evaluate(problem, x)[2]
 
 
 def refuted(problem: GraspProblem, x: np.ndarray, strict: bool,
-            values: tuple[float, float, float] | None = None) -> str | None:
+            values: tuple[float, float, float] | None = None, *, maxdet: bool = False,
+            tol: float = 0.0) -> str | None:
     """Why the claim that ``x`` solves ``problem`` fails, or None when it holds (``values``:
-    ``evaluate(problem, x)`` if already known)."""
-    _, lam, bal = values if values is not None else evaluate(problem, x)
+    ``evaluate(problem, x)`` if already known).  ``maxdet``: x claims to minimize phi to
+    ``tol``, so the Newton decrement must bound the gap by GAP_RTOL max(1, |phi|) + tol."""
+    phi, lam, bal = values if values is not None else evaluate(problem, x)
     scale = float(np.max(np.abs(x[problem.normal_index]))) if x.size else 0.0
-    return refuted_by(lam, bal, strict, scale)
+    why = refuted_by(lam, bal, strict, scale)
+    if why is None and maxdet and strict:
+        allowed = GAP_RTOL * max(1.0, abs(phi)) + (tol if math.isfinite(tol) else 0.0)
+        bound = gap_bound(problem, x)
+        if not bound <= allowed:
+            why = (f"the Newton decrement bounds phi - phi* by {bound:.1e} > {allowed:.1e} "
+                   "(not optimal to the tolerance)")
+    return why
 
 
 def refuted_by(lam: float, bal: float, strict: bool, force_scale: float) -> str | None:

@@ -119,7 +119,7 @@ def search(A, beta, model, mu, c, off, w, tol):
             y[off[i] + (0 if model[i] == cones.FPC else 2)] += v[r]
         for j in range(r):
             u1[j] = v[j]
-        if v[r] <= 0.0 or violation(A, beta, model, mu, c, off, u1[:r], g, a) <= tol:
+        if violation(A, beta, model, mu, c, off, u1[:r], g, a) <= tol:  # s <= 0: A^T w in K*
             nrm = 0.0
             for j in range(r):
                 nrm += v[j] * v[j]

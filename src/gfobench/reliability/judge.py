@@ -140,7 +140,7 @@ def _checks(problem: GraspProblem, result: SolveResult, ref: ReferenceInfo) -> d
     balance_rel = r / scale if scale > 0 else (0.0 if r == 0 else math.inf)
     balance_ok = r <= BALANCE_TOL * scale + floor
     diag = float(np.abs(np.diagonal(problem.Q(x))).max())
-    cone_rel = problem.min_eig(x) / diag if diag > 0 else -math.inf
+    cone_rel = problem.min_eig(x) / diag if diag > 0 else 0.0  # x = 0: on the boundary
     phi = problem.objective(x)
     if result.strict:
         cone_ok = cone_rel > STRICT_TOL and math.isfinite(phi)

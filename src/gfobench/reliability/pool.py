@@ -29,6 +29,7 @@ from multiprocessing.connection import Connection, wait
 from typing import Any
 
 from gfobench.algorithms import get as get_solver
+from gfobench.problems.contact import Contact
 from gfobench.problems.fuzz import fuzz_grasp
 from gfobench.problems.paper import example1
 from gfobench.problems.problem import GraspProblem
@@ -73,6 +74,14 @@ def solve_and_judge(problem: GraspProblem, solver: Any, ref: ReferenceInfo,
                 "message": f"{type(exc).__name__}: {exc}"[:300], "hang": False}
 
 
+def warm_up_problems() -> list[GraspProblem]:
+    """Example 1 and a one-contact grasp (a finger pushing: n = 1 is a kernel signature
+    of its own, compiled on first use), solved once by a worker before its first task."""
+    push = GraspProblem((Contact.create([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], "FPC"),),
+                        [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], None, "example-push")
+    return [example1(), push]
+
+
 def make_solver(name: str) -> Any:
     """The default solver factory: the registered algorithm, without iterate history."""
     return get_solver(name, record=False)
@@ -86,9 +95,9 @@ def _worker(conn: Connection, seed: int, algorithms: Sequence[str],
     from gfobench.threads import limit_threads
 
     limit_threads()
-    warm = example1()
-    for s in solvers.values():
-        s.solve(warm, time_limit=time_limit)
+    for warm in warm_up_problems():
+        for s in solvers.values():
+            s.solve(warm, time_limit=time_limit)
     limit_threads()  # again: the warm-up loaded the conic solvers' OpenMP
     conn.send(("ready", os.getpid()))
     while (task := conn.recv()) is not None:

@@ -36,7 +36,7 @@ COLUMN_DOC = {
     "gap": "phi(x) - phi*, phi* from gfobench.verify.reference_optimum (Clarabel at tight "
            "tolerances polished by Newton steps), computed once per problem; inf outside the "
            "open cones; NaN on infeasible grasps and for results without forces",
-    "balance_residual": "||G x - f_o|| / (||f_o|| + ||G||_F ||x||): relative, so the units "
+    "balance_residual": "||G x - f_o|| / (||f_o|| + 7.3e-9 ||G||_F ||x||): relative, so the units "
                         "of the problem do not change it",
     "cone_margin": "lambda_min(Q(x)) (> 0: strictly inside every friction cone)",
     "seed": "base seed of the problem generators",
