@@ -28,6 +28,7 @@ import numpy as np
 from gfobench.algorithms.claims import evaluate, refuted
 from gfobench.errors import InvalidOption
 from gfobench.problems.problem import GraspProblem
+from gfobench.problems.scaled import Units, nondimensional
 
 
 class Status(StrEnum):
@@ -127,7 +128,8 @@ class SolveResult:
     algorithm's own count; ``setup_s`` / ``solve_s``: off-line / on-line seconds;
     ``history``: per-iterate phi and lambda_min (solvers built with ``record=True``);
     ``certificate``: for ``infeasible`` from a certifying solver, a wrench-space w with
-    G^T w in the dual cones and w . f_o < 0.
+    G^T w in the dual cones and w . f_o < 0; ``y``: null-space coordinates, x = x0 + V y,
+    only when the problem was solved in its own units (None after its nondimensional twin).
 
     The result also carries what its solver claims about it, so that ``gfobench.verify``
     judges it by those claims: ``maxdet`` (x minimizes phi), ``strict`` (x strictly inside
@@ -213,6 +215,12 @@ class Solver(ABC):
     #: the largest grasp the benchmark runs it on (None: any); for methods whose cost grows
     #: so fast that larger grasps only measure that (BHM's dense vec(Q) projection)
     max_contacts: ClassVar[int | None] = None
+    #: True when the algorithm nondimensionalizes the problem itself (maxdet-kkt's kernel);
+    #: otherwise ``solve`` hands ``setup``/``run`` the problem's nondimensional twin
+    scales_itself: bool = False
+    #: how ``own_objective`` converts from the twin: "phi" (phi up to a constant, minus
+    #: n log F), "force" (a force, times F) or "invariant" (a nondimensional number)
+    own_units: str = "phi"
     #: timed repetitions the benchmark runs at most (None: the grid's ``repeat``): fixed per
     #: algorithm, so the rows of a grid never depend on how long a solve took
     max_repeat: ClassVar[int | None] = None
@@ -285,17 +293,21 @@ class Solver(ABC):
         """Solve ``problem``; never raises on a well-formed problem."""
         tol = self.default_tol if tol is None else float(tol)
         max_iter = self.default_max_iter if max_iter is None else int(max_iter)
+        twin, units = (problem, None) if self.scales_itself else nondimensional(problem)
         t0 = time.perf_counter()
         try:
-            offline = self.setup(problem)
+            offline = self.setup(twin)
             t1 = time.perf_counter()
-            out = self.run(problem, offline, start=start, tol=tol, max_iter=max_iter,
+            x_start = units.to_twin(start) if units is not None else start
+            out = self.run(twin, offline, start=x_start, tol=tol, max_iter=max_iter,
                            deadline=Deadline(time_limit))
             t2 = time.perf_counter()
         except Exception as exc:  # numerical trouble is a status, not a crash
             t2 = time.perf_counter()
             return self._result(Status.FAILED, None, tol,
                                 message=f"{type(exc).__name__}: {exc}", solve_s=t2 - t0)
+        if units is not None and not units.identity:
+            self._back(out, units, problem.n)
         x = None if out.x is None else np.asarray(out.x, float)
         if x is not None and (x.shape != (problem.n,) or not np.all(np.isfinite(x))):
             return self._result(Status.FAILED, None, tol, message="non-finite or misshapen x",
@@ -322,3 +334,18 @@ class Solver(ABC):
             solve_s=t2 - t1,
             certificate=out.certificate,
         )
+
+    def _back(self, out: RunOutput, u: Units, n: int) -> None:
+        """``out`` from the twin's units into the problem's (in place); y, coordinates in
+        the twin's null-space basis, is dropped."""
+        if out.x is not None and np.shape(out.x) == u.d.shape:
+            out.x = np.asarray(out.x, float) * u.d
+        out.iterates = [(el, xk * u.d) for el, xk in out.iterates]
+        out.y = None
+        if out.certificate is not None:
+            out.certificate = u.certificate_back(out.certificate)
+        if out.own_objective is not None:
+            out.own_objective = {"phi": out.own_objective + u.phi_shift(n),
+                                 "force": out.own_objective * u.F,
+                                 "invariant": out.own_objective}[self.own_units]
+

@@ -50,6 +50,7 @@ from gfobench.algorithms.bhm_structure import (
 )
 from gfobench.algorithms.initial_point import initial_point
 from gfobench.problems.problem import GraspProblem
+from gfobench.problems.scaled import force_unit
 
 BARRIERS = ("logdet", "inverse")
 
@@ -83,6 +84,8 @@ class BHM(Solver):
         self.Wi = self.options["Wi"]
         self.step = self.options["step"]
         self.maxdet = self.barrier == "logdet"  # the inverse barrier has its own optimum
+        # Tr(Wp Q) - log det Q is phi; Tr(Wp Q + Wi Q^-1) is unit-free with Wi given in 1/N
+        self.own_units = "phi" if self.maxdet else "invariant"
 
     def setup(self, problem: GraspProblem) -> Any:
         return self.cached_offline(problem, lambda p: vec_structure(p.lmi))
@@ -108,6 +111,7 @@ class BHM(Solver):
             Wi = np.eye(st.l0) if self.Wi is None else self.Wi
             if Wi.shape != (st.l0, st.l0):
                 raise ValueError(f"Wi must be {st.l0} x {st.l0}, got {Wi.shape}")
+            Wi = Wi / force_unit(problem)  # Tr(Wi Q^-1) = Tr(Wi / F Q_s^-1): in the twin's unit
         if deadline.passed():
             return RunOutput(Status.TIME_LIMIT, message=f"deadline passed; start: {init.method}")
         G, _ = balance_rows(problem)

@@ -9,6 +9,8 @@ is infeasible, since a singular configuration always has a strictly feasible poi
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from gfobench.algorithms.base import Option, RunOutput, Solver, Status
@@ -23,6 +25,7 @@ class Gradient(Solver):
     variant = ("feasibility: ascent on lambda_min(Q~(y)), steepest-ascent Polyak step (or "
                "the printed fixed h); start: y(0) = 0")
     maxdet = False
+    own_units = "force"  # lambda_min(Q)
     default_max_iter = 1000
     OPTIONS = (
         Option("h", float, None, "fixed step as printed (None: steepest ascent, Polyak step)",
@@ -31,6 +34,12 @@ class Gradient(Solver):
         Option("y0", np.ndarray, None, "start in y (None: y(0) = 0 as in Example 2)",
                nullable=True),
     )
+
+    def __init__(self, **options: Any) -> None:
+        super().__init__(**options)
+        # a printed step h [N] or y0 (coordinates in the problem's V) is the printed run, in
+        # the problem's own units; the default steepest ascent runs on the twin
+        self.scales_itself = self.options["h"] is not None or self.options["y0"] is not None
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
         bad = infeasible_balance(problem)

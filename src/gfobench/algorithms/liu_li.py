@@ -8,6 +8,7 @@ from typing import ClassVar
 from gfobench.algorithms.base import Option
 from gfobench.algorithms.initial_point import initial_point
 from gfobench.algorithms.maxdet_solver import NewtonMaxDet
+from gfobench.problems.scaled import force_unit
 
 
 class LiuLi(NewtonMaxDet):
@@ -26,8 +27,10 @@ class LiuLi(NewtonMaxDet):
                "decrement^2/2 <= tol")
 
     def initial(self, problem, start, deadline):
+        h = self.options["h"]  # a step in N: in the twin's force unit
         return initial_point(problem, start, on_singular="gradient", deadline=deadline,
-                             h=self.options["h"], gradient_start=self.options["gradient_start"])
+                             h=None if h is None else h / force_unit(problem),
+                             gradient_start=self.options["gradient_start"])
 
 
 class LiuLiPaper(LiuLi):

@@ -88,6 +88,7 @@ class MaxDetKKT(Solver):
                "block-diagonal Hessian eliminated per contact and a 6 x 6 Schur complement, "
                "from inside every cone (no initial-point method); stop: Newton decrement")
     warm_start = WarmStart.GUESS
+    scales_itself = True  # the kernel nondimensionalizes (kernels/units.py)
     default_tol = 1e-9  # Newton decrement^2/2: the phi accuracy
     default_max_iter = 100
     OPTIONS = (Option("record", bool, False, "keep every iterate's forces (the result's "

@@ -10,7 +10,8 @@
   (2F rows; they imply ``|u12| + |u3| <= x_n``, hence ``||u|| <= x_n``);
 - FPC: ``x_n >= 0``.
 
-The cost is the usual "smallest forces" QP: ``0.5 ||x||^2`` (every component, unit weight)
+The cost is the usual "smallest forces" QP: ``0.5 ||x||^2`` (every component, unit weight,
+in the nondimensional units the harness solves in: ``0.5 ||x / d||^2``, problems/scaled.py)
 plus an optional linear weight ``w = normal_weight`` (default 0) on ``e0^T x``, the total
 normal force.  A feasible point of the pyramids is inside the true cone but may touch its
 boundary (``strict = False``), so phi of x can be inf.
@@ -104,6 +105,7 @@ class _PyramidQP(Solver):
     maxdet = False
     strict = False
     exact_cones = False  # inscribed pyramids: may call a feasible grasp infeasible
+    own_units = "invariant"  # the cost in the nondimensional units
     warm_start = WarmStart.GUESS
     default_max_iter = 10_000
     OPTIONS = (

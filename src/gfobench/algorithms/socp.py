@@ -34,6 +34,7 @@ from gfobench.algorithms.conic import BalanceStack, clarabel_settings, clarabel_
 from gfobench.errors import InvalidOption
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
+from gfobench.problems.scaled import force_unit
 
 
 @dataclass(frozen=True, eq=False)
@@ -76,6 +77,7 @@ class SocpClarabel(Solver):
     variant = "another objective: min total normal force on the exact SOCs (boundary optimum)"
     maxdet = False
     strict = False
+    own_units = "invariant"  # e0^T x
     default_max_iter = 200
     stopping = ("Clarabel tol_gap_abs = tol, tol_gap_rel = tol/100 (gap in N of total "
                 "normal force), tol_feas = clip(tol, 1e-12, 1e-8); max_iter and the time "
@@ -97,7 +99,7 @@ class SocpClarabel(Solver):
         A = s.stack.matrix(problem.G)
         b = np.zeros(A.shape[0])
         b[:6] = problem.wrench
-        b[s.normal_rows] = -self.margin
+        b[s.normal_rows] = -self.margin / force_unit(problem)  # [N] in the twin's unit
         solver = clarabel.DefaultSolver(s.P, problem.weights, A, b, s.cones,
                                         clarabel_settings(tol, max_iter, deadline))
         sol = solver.solve()

@@ -20,6 +20,7 @@ from gfobench.problems.grasp import (
     reduce,
     soc_slack,
 )
+from gfobench.problems.scaled import nondimensional
 
 
 def _numbers(value: object, length: int | None, field: str) -> np.ndarray:
@@ -234,8 +235,12 @@ class GraspProblem:
         return self.reduction.balance_residual <= 1e-9
 
     def prepare(self) -> GraspProblem:
-        """Compute the grasp data (G, x0, V, the LMI basis) now, e.g. before a timed solve."""
+        """Compute the grasp data (G, x0, V, the LMI basis) now, e.g. before a timed solve,
+        also for the nondimensional twin the solvers see (``problems/scaled.py``)."""
         _ = self.G, self.reduction, self.lmi, self.weights, self.normal_index
+        twin = nondimensional(self)[0]
+        if twin is not self:
+            twin.prepare()
         return self
 
     # -- evaluation --------------------------------------------------------------------
