@@ -14,6 +14,7 @@ from gfobench.errors import GfobenchError
 from gfobench.problems.contact import Contact, ContactModel
 from gfobench.problems.paper import example1, experiment
 from gfobench.problems.problem import GraspProblem
+from gfobench.problems.scaled import nondimensional
 from gfobench.problems.surfaces import Sphere
 from gfobench.reference import tr_inv_reference
 
@@ -184,7 +185,8 @@ def test_socp_clarabel_equals_cvxpy_socp(grasps, margin):
 
 # -- pyramid QP -------------------------------------------------------------------------
 def _cvxpy_pyramid_qp(p: GraspProblem, facets: int, w: float) -> np.ndarray:
-    """The inscribed-pyramid QP written per contact with cvxpy expressions."""
+    """The inscribed-pyramid QP written per contact with cvxpy expressions; its cost
+    0.5 ||x / d||^2 + w e0^T x in the harness's nondimensional units (x = d x_s)."""
     x = cp.Variable(p.n)
     cons = [p.G @ x == p.wrench]
     ci = math.cos(math.pi / facets)
@@ -199,7 +201,8 @@ def _cvxpy_pyramid_qp(p: GraspProblem, facets: int, w: float) -> np.ndarray:
                 u12 = (np.cos(th) * x[o] + np.sin(th) * x[o + 1]) / p.mu[i]
                 u3 = x[o + 3] / p.mu_t[i]
                 cons += [u12 + ci * u3 <= ci * x[o + 2], u12 - ci * u3 <= ci * x[o + 2]]
-    prob = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(x) + w * (p.weights @ x)), cons)
+    d = nondimensional(p)[1].d
+    prob = cp.Problem(cp.Minimize(0.5 * cp.sum_squares(x / d) + w * (p.weights @ x)), cons)
     prob.solve(solver=cp.CLARABEL, tol_gap_abs=1e-11, tol_gap_rel=1e-11, tol_feas=1e-11)
     assert prob.status == cp.OPTIMAL
     return np.array(x.value)
@@ -219,7 +222,8 @@ def test_qp_solvers_agree_with_each_other_and_cvxpy(grasps, facets, w):
                                        err_msg=f"{r.algorithm} {p.name}")
             assert _balance(p, r.x) < 1e-7
             assert p.soc_slack(r.x).min() >= -1e-7  # the pyramid is inside the true cone
-            assert r.own_objective == pytest.approx(0.5 * r.x @ r.x + w * p.weights @ r.x)
+            xs = r.x / nondimensional(p)[1].d
+            assert r.own_objective == pytest.approx(0.5 * xs @ xs + w * p.weights @ r.x)
         np.testing.assert_allclose(ro.x, rp.x, atol=1e-6 * scale)
 
 

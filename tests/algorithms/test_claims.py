@@ -23,6 +23,7 @@ class Liar(Solver):
     name = "liar"
     description = "test double"
     stopping = "none"
+    scales_itself = True  # its x is in the problem's own units
 
     def __init__(self, x, **options):
         super().__init__(**options)

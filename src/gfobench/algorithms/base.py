@@ -128,8 +128,8 @@ class SolveResult:
     algorithm's own count; ``setup_s`` / ``solve_s``: off-line / on-line seconds;
     ``history``: per-iterate phi and lambda_min (solvers built with ``record=True``);
     ``certificate``: for ``infeasible`` from a certifying solver, a wrench-space w with
-    G^T w in the dual cones and w . f_o < 0; ``y``: null-space coordinates, x = x0 + V y,
-    only when the problem was solved in its own units (None after its nondimensional twin).
+    G^T w in the dual cones and w . f_o < 0; ``y``: null-space coordinates, x = x0 + V y
+    (from the solvers that work in y).
 
     The result also carries what its solver claims about it, so that ``gfobench.verify``
     judges it by those claims: ``maxdet`` (x minimizes phi), ``strict`` (x strictly inside
@@ -307,7 +307,7 @@ class Solver(ABC):
             return self._result(Status.FAILED, None, tol,
                                 message=f"{type(exc).__name__}: {exc}", solve_s=t2 - t0)
         if units is not None and not units.identity:
-            self._back(out, units, problem.n)
+            self._back(out, units, problem)
         x = None if out.x is None else np.asarray(out.x, float)
         if x is not None and (x.shape != (problem.n,) or not np.all(np.isfinite(x))):
             return self._result(Status.FAILED, None, tol, message="non-finite or misshapen x",
@@ -335,13 +335,17 @@ class Solver(ABC):
             certificate=out.certificate,
         )
 
-    def _back(self, out: RunOutput, u: Units, n: int) -> None:
-        """``out`` from the twin's units into the problem's (in place); y, coordinates in
-        the twin's null-space basis, is dropped."""
+    def _back(self, out: RunOutput, u: Units, problem: GraspProblem) -> None:
+        """``out`` from the twin's units into the problem's (in place); y (the twin's
+        null-space coordinates) becomes V^T (x - x0) in the problem's own V."""
+        n = problem.n
         if out.x is not None and np.shape(out.x) == u.d.shape:
             out.x = np.asarray(out.x, float) * u.d
+            if out.y is not None:
+                out.y = problem.V.T @ (out.x - problem.x0)
+        else:
+            out.y = None
         out.iterates = [(el, xk * u.d) for el, xk in out.iterates]
-        out.y = None
         if out.certificate is not None:
             out.certificate = u.certificate_back(out.certificate)
         if out.own_objective is not None:

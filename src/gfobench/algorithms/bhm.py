@@ -84,7 +84,7 @@ class BHM(Solver):
         self.Wi = self.options["Wi"]
         self.step = self.options["step"]
         self.maxdet = self.barrier == "logdet"  # the inverse barrier has its own optimum
-        # Tr(Wp Q) - log det Q is phi; Tr(Wp Q + Wi Q^-1) is unit-free with Wi given in 1/N
+        # Tr(Wp Q) - log det Q is phi; Tr(Wp Q + Wi Q^-1) is unit-free with Wi given in N
         self.own_units = "phi" if self.maxdet else "invariant"
 
     def setup(self, problem: GraspProblem) -> Any:

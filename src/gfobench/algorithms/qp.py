@@ -105,7 +105,7 @@ class _PyramidQP(Solver):
     maxdet = False
     strict = False
     exact_cones = False  # inscribed pyramids: may call a feasible grasp infeasible
-    own_units = "invariant"  # the cost in the nondimensional units
+    own_units = "invariant"  # own_objective: the cost in the twin's units, not converted
     warm_start = WarmStart.GUESS
     default_max_iter = 10_000
     OPTIONS = (

@@ -3,9 +3,10 @@
 x = d x_s with d = F (x_tau: F L); f_o = r b_s with r = F on the force rows, F L on the
 moment rows; positions and mu_torsion / L; e0_s = e0 d (given explicitly).  Then
 G_s = r^-1 G d, Q(x) = F Q_s(x_s) and phi(x) = phi_s(x_s) - n log F: the same optimum,
-in units where it is O(1).  F = (|f| + |m| / L) / k + n / (|e0|_1, e0_tau weighted by L),
-the scale f_o sets plus the one e0 sets (the maxdet-kkt kernel's, kernels/units.py);
-L = max |p_i| (else max mu_t, else 1).  Both are rounded to the nearest power of two, so
+in units where it is O(1).  F = n / |e0|_1 (e0_tau weighted by L), the scale e0 sets (with
+f_o = 0 the optimum has e0.x = n; the barrier's eigenvalues live there, which is what the
+interior-point solvers' absolute tolerances see), else (e0 = 0) (|f| + |m| / L) / k, the
+one f_o sets; L = max |p_i| (else max mu_t, else 1).  Both are rounded to the nearest power of two, so
 the scaling is exact in floating point, a problem at unit scale is its own twin (bit for
 bit) and grasps of one size share their scaled contact models (``model_key``).
 """
@@ -75,7 +76,7 @@ def scales(problem: GraspProblem) -> tuple[float, float]:
     a = np.abs(problem.weights)
     e1 = float(a.sum()) + float(a[problem.torsion_index].sum()) * (L - 1.0)
     F_e = problem.n / e1 if e1 > 0.0 else 0.0
-    return F_b + F_e, L
+    return (F_e if F_e > 0.0 else F_b), L
 
 
 def units_of(problem: GraspProblem) -> Units | None:
