@@ -14,7 +14,7 @@ The optimum lies on the cone boundary (``strict = False``), so phi of its x is u
 with ``margin > 0`` it is finite.
 
 Tolerance mapping: ``tol_gap_abs = tol``, ``tol_gap_rel = tol / 100``,
-``tol_feas = clip(tol, 1e-12, 1e-8)`` (the gap is in Newtons of total normal force);
+``tol_feas = clip(tol, 1e-12, 1e-8)`` (the gap in e0^T x, in the harness's units);
 ``max_iter`` and the deadline pass through.  Status: Solved/AlmostSolved -> optimal,
 (Almost)PrimalInfeasible -> infeasible, MaxIterations -> max_iter, MaxTime -> time_limit,
 anything else -> failed.
@@ -79,8 +79,8 @@ class SocpClarabel(Solver):
     strict = False
     own_units = "invariant"  # e0^T x
     default_max_iter = 200
-    stopping = ("Clarabel tol_gap_abs = tol, tol_gap_rel = tol/100 (gap in N of total "
-                "normal force), tol_feas = clip(tol, 1e-12, 1e-8); max_iter and the time "
+    stopping = ("Clarabel tol_gap_abs = tol, tol_gap_rel = tol/100 (gap in e0^T x in the "
+                "harness's units), tol_feas = clip(tol, 1e-12, 1e-8); max_iter and the time "
                 "limit pass through.")
     OPTIONS = (Option("margin", float, 0.0, "x_n - ||x_t||_s >= margin on every contact [N]"),)
 

@@ -6,9 +6,9 @@ G_s = r^-1 G d, Q(x) = F Q_s(x_s) and phi(x) = phi_s(x_s) - n log F: the same op
 in units where it is O(1).  F = n / |e0|_1 (e0_tau weighted by L), the scale e0 sets (with
 f_o = 0 the optimum has e0.x = n; the barrier's eigenvalues live there, which is what the
 interior-point solvers' absolute tolerances see), else (e0 = 0) (|f| + |m| / L) / k, the
-one f_o sets; L = max |p_i| (else max mu_t, else 1).  Both are rounded to the nearest power of two, so
-the scaling is exact in floating point, a problem at unit scale is its own twin (bit for
-bit) and grasps of one size share their scaled contact models (``model_key``).
+one f_o sets; L = max |p_i| (else max mu_t, else 1).  Both are rounded to the nearest
+power of two, so the scaling is exact in floating point, a problem at unit scale is its own
+twin (bit for bit) and grasps of one size share their scaled contact models (``model_key``).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gfobench.problems.contact import Contact, ContactModel
+from gfobench.problems.contact import Contact
 
 if TYPE_CHECKING:
     from gfobench.problems.problem import GraspProblem
@@ -113,15 +113,17 @@ def _twin(problem: GraspProblem, u: Units) -> GraspProblem:
     contacts = []
     for c in problem.contacts:
         t = Contact.__new__(Contact)
-        mut = None if c.model is not ContactModel.SFCE else c.mu_torsion / u.L  # type: ignore[operator]
-        for name, value in (("position", c.position / u.L), ("normal", c.normal),
-                            ("model", c.model), ("mu", c.mu), ("mu_torsion", mut),
-                            ("tangent", c.tangent)):
+        mut = c.mu_torsion / u.L if c.mu_torsion is not None else None
+        fields: dict[str, object] = {"position": c.position / u.L, "normal": c.normal,
+                                     "model": c.model, "mu": c.mu, "mu_torsion": mut,
+                                     "tangent": c.tangent}
+        for name, value in fields.items():
             object.__setattr__(t, name, value)
         contacts.append(t)
     twin = type(problem).__new__(type(problem))
-    for name, value in (("contacts", tuple(contacts)), ("wrench", problem.wrench / u.rows),
-                        ("e0", problem.weights * u.d), ("name", problem.name)):
+    own: dict[str, object] = {"contacts": tuple(contacts), "wrench": problem.wrench / u.rows,
+                              "e0": problem.weights * u.d, "name": problem.name}
+    for name, value in own.items():
         object.__setattr__(twin, name, value)
     derived = twin.__dict__
     derived["_units"] = u
