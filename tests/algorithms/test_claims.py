@@ -95,6 +95,7 @@ class CertificateLiar(Solver):
     name = "certificate-liar"
     description = "test double"
     stopping = "none"
+    scales_itself = True  # its certificate is in the problem's own units
 
     def __init__(self, w, **options):
         super().__init__(**options)
