@@ -16,7 +16,7 @@ LAYERS = [
     {"gfobench.problems", "gfobench.kernels", "gfobench.certificate"},
     {"gfobench.algorithms"},
     {"gfobench.realtime"},
-    {"gfobench.reference", "gfobench.verify", "gfobench.reliability"},
+    {"gfobench.reference", "gfobench.reference_conic", "gfobench.verify", "gfobench.reliability"},
     {"gfobench.bench"},
     {"gfobench.report"},
     {"gfobench.commands", "gfobench.cli"},

@@ -1,8 +1,10 @@
 """Reference optima, computed independently of the algorithms under test.
 
-``reference_optimum``: phi* of the max-det problem by cvxpy/Clarabel at tight tolerances,
-polished by Newton steps on phi.  ``tr_inv_reference``: the optimum of BHM's inverse barrier
-(eq. (9)) by cvxpy ``matrix_frac``, polished the same way.  Both are used by
+``reference_optimum``: phi* of the max-det problem by Clarabel at tight tolerances (the
+exponential-cone program of ``reference_conic`` on the nondimensional twin; cvxpy/Clarabel,
+then cvxpy/SCS, where it fails), polished by Newton steps on phi.  ``tr_inv_reference``:
+the optimum of BHM's inverse barrier (eq. (9)) by cvxpy ``matrix_frac``, polished the same
+way.  Both are used by
 ``gfobench.verify`` and the benchmark, never by a solver.
 """
 
@@ -21,6 +23,8 @@ from gfobench.algorithms.newton import maxdet_newton
 from gfobench.errors import ReferenceFailed
 from gfobench.problems.grasp import BlockLMI
 from gfobench.problems.problem import GraspProblem
+from gfobench.problems.scaled import nondimensional
+from gfobench.reference_conic import maxdet_exp_cone
 
 
 @dataclass(frozen=True)
@@ -33,7 +37,7 @@ class Reference:
 
 
 def reference_optimum(problem: GraspProblem) -> Reference | None:
-    """phi* from cvxpy/Clarabel at tight tolerances, polished by Newton steps on phi.
+    """phi* from Clarabel at tight tolerances, polished by Newton steps on phi.
 
     Clarabel's formulation is independent of the algorithms under test; the polish only
     sharpens its point to machine precision (phi is strictly convex on the affine set).
@@ -45,6 +49,13 @@ def reference_optimum(problem: GraspProblem) -> Reference | None:
         x0 = problem.x0
         return Reference(problem.objective(x0), x0, "unique") if problem.min_eig(x0) > 0 \
             else None
+    twin, units = nondimensional(problem)
+    _, xs = maxdet_exp_cone(twin)  # Clarabel's native API: fast; its x in the twin's units
+    x = None if xs is None else xs * units.d
+    if x is not None and math.isfinite(problem.objective(x)):
+        ref, converged = _polished(problem, x, problem.objective(x), "clarabel-exp")
+        if converged:  # Newton from Clarabel's point reached the optimum
+            return ref
     for name, tol in (("cvxpy-clarabel", 1e-10), ("cvxpy-clarabel", 1e-8), ("cvxpy-scs", 1e-7)):
         res = get_solver(name).solve(problem, tol=tol, time_limit=20.0)
         if res.status == Status.INFEASIBLE:
@@ -54,13 +65,21 @@ def reference_optimum(problem: GraspProblem) -> Reference | None:
     else:
         raise ReferenceFailed(f"reference solve failed on {problem.name}: {res.status} "
                               f"{res.message}")
-    y = problem.V.T @ (res.x - problem.x0)
+    return _polished(problem, res.x, res.objective, "clarabel")[0]
+
+
+def _polished(problem: GraspProblem, x: np.ndarray, phi_x: float, method: str
+              ) -> tuple[Reference, bool]:
+    """(x moved onto G x = f_o and polished by Newton steps on phi, whether Newton
+    converged); x itself when Newton neither converges nor lowers phi."""
+    y = problem.V.T @ (x - problem.x0)
     out = maxdet_newton(problem.lmi, problem.x0, problem.V, problem.weights, y, tol=1e-15,
                         max_iter=50, deadline=Deadline(None), record=False)
     phi = problem.objective(out.x)
-    if math.isfinite(phi) and phi <= res.objective:
-        return Reference(phi, out.x, "clarabel+newton")
-    return Reference(res.objective, res.x, "clarabel")
+    converged = out.status == Status.OPTIMAL and math.isfinite(phi)
+    if converged or (math.isfinite(phi) and phi <= phi_x):
+        return Reference(phi, out.x, method + "+newton"), converged  # on G x = f_o
+    return Reference(phi_x, x, method), False
 
 
 def _block_weights(Wi: np.ndarray | None, lmi: BlockLMI) -> list[np.ndarray]:
