@@ -104,7 +104,7 @@ def test_an_unbalanced_reference_is_re_balanced_and_polished():
 def test_table_and_worst_cases(ref1):
     base = {"index": 0, "category": "mu", "name": "g", "k": 3, "models": "PCWF",
             "wrench_norm": 10.0, "size": 0.1, "mu_min": 0.5, "rank_G": 6, "reference": "optimum",
-            "phi_star": ref1.phi, "time_limit": 1.0}
+            "phi_star": ref1.phi, "time_limit": 1.0, "cond_GGt": 10.0}
     good = judge(EX1, _result(ref1.reference.x), ref1, 0.01)
     bad = judge(EX1, _result(np.zeros(EX1.n)), ref1, 2.5)
     rows = [base | {"algorithm": "a"} | good, base | {"algorithm": "a", "index": 1} | bad,
@@ -113,5 +113,6 @@ def test_table_and_worst_cases(ref1):
     assert t.loc[("a", "all"), "grasps"] == 2 and t.loc[("a", "mu"), "false_opt"] == 1
     assert t.loc[("a", "all"), "hangs"] == 1 and t.loc[("a", "all"), "late"] == 1
     assert t.loc[("b", "all"), "killed"] == 1 and t.loc[("b", "all"), "hangs"] == 1
+    assert t.loc[("a", "all"), "hard"] == 2 and t.loc[("a", "all"), "hard_solved_%"] == 50.0
     w = worst(frame(rows))
     assert set(w) == {"a", "b"} and "false optimal" in w["a"][0] and "hang" in w["b"][0]

@@ -16,16 +16,17 @@ The checks (``GraspProblem`` x, wrench f_o, grasp map G):
   + tol, phi* from ``gfobench.reference_optimum``, whose point is itself checked for
   balance (``checked_reference``).
 
-Verdicts: ``verified`` (claims optimal, passes); ``false optimal`` (claims optimal, fails a
-check, or the reference says the grasp cannot hold its wrench and x is not balanced in the
-cones); ``beats reference`` (claims optimal, balanced and in the cones, with phi below phi*
-by more than the tolerance, or a feasible point where the reference found none: the
-reference is the suspect); ``unconfirmed`` (optimal, passes balance and cones, no reference);
-``false infeasible`` (``infeasible`` on a grasp with a reference optimum, by a solver with
-exact cones); ``infeasible`` (otherwise; ``infeasible (own cones)`` for inner approximations
-of the cones on a grasp with an optimum); ``other`` (max_iter, time_limit, singular,
-failed); ``hang`` (killed by the watchdog); ``crashed`` (its process died); ``exception``
-(``gfobench.solve`` raised).
+Verdicts: ``verified`` (claims optimal, passes); ``verified feasible`` / ``false
+feasible`` (a feasibility method's ``feasible`` point passes / fails balance and cones);
+``false optimal`` (claims optimal, fails a check, or the reference says the grasp cannot
+hold its wrench and x is not balanced in the cones); ``beats reference`` (claims optimal,
+balanced and in the cones, with phi below phi* by more than the tolerance, or a feasible
+point where the reference found none: the reference is the suspect); ``unconfirmed``
+(optimal, passes balance and cones, no reference); ``false infeasible`` (``infeasible`` on
+a grasp with a reference optimum, by a solver with exact cones); ``infeasible``
+(otherwise; ``infeasible (own cones)`` for inner approximations of the cones on a grasp
+with an optimum); ``other`` (max_iter, time_limit, singular, failed); ``hang`` (killed by
+the watchdog); ``crashed`` (its process died); ``exception`` (``gfobench.solve`` raised).
 """
 
 from __future__ import annotations
@@ -50,8 +51,9 @@ STRICT_TOL = 1e-12  # lambda_min(Q) / max |diag Q| of a strictly feasible point
 CONE_TOL = 1e-7  # non-strict results: lambda_min(Q) / max |diag Q| >= -CONE_TOL
 GAP_REL = 1e-6
 HANG_S = 2.0  # a solve longer than this (wall) is a hang
-VERDICTS = ("verified", "false optimal", "beats reference", "unconfirmed", "false infeasible",
-            "infeasible", "infeasible (own cones)", "other", "hang", "crashed", "exception")
+VERDICTS = ("verified", "verified feasible", "false optimal", "false feasible",
+            "beats reference", "unconfirmed", "false infeasible", "infeasible",
+            "infeasible (own cones)", "other", "hang", "crashed", "exception")
 
 
 @dataclass(frozen=True)
@@ -172,6 +174,14 @@ def _verdict(result: SolveResult, ref: ReferenceInfo, c: dict[str, Any]) -> tupl
             return ("false infeasible", "") if result.exact_cones else (
                 "infeasible (own cones)", "")
         return "infeasible", ""
+    if result.status == Status.FEASIBLE:  # a feasibility method's point: no optimum claimed
+        failed = [] if result.x is None else [
+            name for name, key in (("balance", "balance_ok"), ("cone", "cone_ok"))
+            if not c[key]]
+        if result.x is None or failed:
+            return "false feasible", ";".join(failed) or "no x"
+        return ("verified feasible", "") if ref.kind != "infeasible" else (
+            "beats reference", "reference infeasible")
     if result.status != Status.OPTIMAL:
         return "other", ""
     if result.x is None:

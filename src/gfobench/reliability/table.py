@@ -12,10 +12,12 @@ import pandas as pd
 COLUMNS = {
     "grasps": "solves",
     "feasible": "grasps with a reference optimum",
-    "solved_%": "verified on those, in percent",
+    "solved_%": "verified (optimal, or a feasibility method's feasible point) on those, %",
+    "hard": "grasps with a reference optimum and cond(G G^T) <= 1e8 (issue 10, item 3)",
+    "hard_solved_%": "verified on those, in percent",
     "optimal": "status optimal (claimed)",
-    "verified": "optimal and verified",
-    "false_opt": "optimal claimed, a check fails",
+    "verified": "optimal (or feasible) and verified",
+    "false_opt": "optimal (or feasible) claimed, a check fails",
     "false_opt_verify_ok": "false optimal that gfobench.verify accepts",
     "beats_ref": "optimal, balanced and in the cones, phi below phi* (reference suspect)",
     "unconfirmed": "optimal, balanced and in the cones, no reference",
@@ -38,20 +40,33 @@ def frame(rows: Iterable[dict[str, Any]]) -> pd.DataFrame:
     return df
 
 
+HARD_COND = 1e8  # cond(G G^T) of the "hard but solvable" grasps
+
+
+def _percent(hit: pd.Series, of: pd.Series) -> float:
+    """100 hit / of, floored (never rounded up to 100.0), NaN when ``of`` is empty."""
+    n = int(of.sum())
+    return math.floor(1000.0 * int(hit.sum()) / n) / 10.0 if n else math.nan
+
+
 def _counts(g: pd.DataFrame) -> dict[str, float]:
     v = g["verdict"]
     limit = pd.to_numeric(g["time_limit"], errors="coerce")
     late = g["wall_s"] > 1.2 * limit + 0.005
     feasible = g["reference"] == "optimum"
+    hard = feasible & (pd.to_numeric(g["cond_GGt"], errors="coerce") <= HARD_COND)
+    solved = v.isin(["verified", "verified feasible"])
+    false = v.isin(["false optimal", "false feasible"])
     return {
         "grasps": len(g),
         "feasible": int(feasible.sum()),
-        "solved_%": round(100.0 * float(((v == "verified") & feasible).sum())
-                          / max(1, int(feasible.sum())), 1),
+        "solved_%": _percent(solved & feasible, feasible),
+        "hard": int(hard.sum()),
+        "hard_solved_%": _percent(solved & hard, hard),
         "optimal": int((g["status"] == "optimal").sum()),
-        "verified": int((v == "verified").sum()),
-        "false_opt": int((v == "false optimal").sum()),
-        "false_opt_verify_ok": int(((v == "false optimal") & g["verify_ok"].eq(True)).sum()),
+        "verified": int(solved.sum()),
+        "false_opt": int(false.sum()),
+        "false_opt_verify_ok": int((false & g["verify_ok"].eq(True)).sum()),
         "beats_ref": int((v == "beats reference").sum()),
         "unconfirmed": int((v == "unconfirmed").sum()),
         "infeasible": int(v.isin(["infeasible", "infeasible (own cones)"]).sum()),
