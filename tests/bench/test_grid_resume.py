@@ -112,26 +112,25 @@ def test_the_lock_holds_across_processes_and_dies_with_its_holder(tmp_path):
     assert run(RunConfig(out=str(tmp_path), **SMALL)).rows == 8
 
 
-def test_an_interrupted_run_keeps_every_measured_row(tmp_path, monkeypatch):
-    measured: list = []
-    real = grid.measure
+@pytest.mark.parametrize("in_process", [False, True])
+def test_an_interrupted_run_keeps_every_measured_row(tmp_path, monkeypatch, in_process):
+    rows: list = []
+    real = grid.result_row
 
-    def flaky(solver, problem, setting, **kw):
-        if len(measured) == 5:
+    def flaky(*a, **k):
+        if len(rows) == 3:
             raise KeyboardInterrupt
-        res = real(solver, problem, setting, **kw)
-        measured.append(res)
-        return res
+        rows.append(real(*a, **k))
+        return rows[-1]
 
-    monkeypatch.setattr(grid, "measure", flaky)
-    cfg = RunConfig(out=str(tmp_path), **SMALL)
+    monkeypatch.setattr(grid, "result_row", flaky)
+    cfg = RunConfig(out=str(tmp_path), in_process=in_process, **SMALL)
     with pytest.raises(KeyboardInterrupt):
         run(cfg)
     kept = storage.read_table(tmp_path, RESULTS)
-    # 5 solves: warm-up + 2 rows, warm-up + 1 row -> 3 rows measured, 3 kept
-    assert len(kept) == 3
+    assert len(kept) == 3  # every row measured before the interrupt is kept
     assert read_metadata(tmp_path)[-1]["finished"] is False
-    monkeypatch.setattr(grid, "measure", real)
+    monkeypatch.setattr(grid, "result_row", real)
     run(cfg)
     df = storage.read_table(tmp_path, RESULTS)
     assert len(df) == 8 and len(set(_keys(df))) == 8

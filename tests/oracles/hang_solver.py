@@ -1,9 +1,11 @@
-"""A solver that hangs inside one call (as proxsuite has been seen to), for the watchdog
-tests: ``factory("hang")`` sleeps far past any time limit, other names are the registered
-algorithms.  Module level, so a spawned worker can unpickle ``factory`` by name."""
+"""A solver that hangs inside one call (as proxsuite has been seen to) and one that kills its
+process, for the watchdog tests: ``factory("hang")`` sleeps far past any time limit,
+``factory("crash")`` calls ``os._exit(3)``, other names are the registered algorithms.
+Module level, so a spawned worker can unpickle ``factory`` by name."""
 
 from __future__ import annotations
 
+import os
 import time
 from typing import Any
 
@@ -23,5 +25,19 @@ class HangSolver(Solver):
         return RunOutput(Status.FAILED, message="woke up")
 
 
+class CrashSolver(HangSolver):
+    name = "crash"
+    description = "ends its process with exit code 3 (only on real grasps)"
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        if not problem.name.startswith("example"):
+            os._exit(3)
+        return RunOutput(Status.FAILED, message="not crashed")
+
+
 def factory(name: str) -> Any:
-    return HangSolver(record=False) if name == "hang" else make_solver(name)
+    if name == "hang":
+        return HangSolver(record=False)
+    if name == "crash":
+        return CrashSolver(record=False)
+    return make_solver(name)

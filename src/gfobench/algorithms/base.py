@@ -40,6 +40,7 @@ class Status(StrEnum):
     MAX_ITER = "max_iter"
     TIME_LIMIT = "time_limit"
     FAILED = "failed"
+    CRASHED = "crashed"  # set only by the benchmark: the solve's worker process died
     WRONG = "wrong"  # set only by gfobench.verify: a claim that failed verification
 
 

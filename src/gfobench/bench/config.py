@@ -46,6 +46,9 @@ class RunConfig:
     scheduler: str | None = None
     #: a distributed task holds at least this many (estimated) seconds of solves
     chunk_s: float = 0.5
+    #: the serial grid's solves in this process (debugging), not in a worker process per
+    #: algorithm under a hard limit (``gfobench.bench.isolation``); not part of the run key
+    in_process: bool = False
 
     @property
     def distributed(self) -> bool:

@@ -25,6 +25,7 @@ from gfobench import algorithms
 from gfobench.algorithms.base import Solver, SolveResult
 from gfobench.bench import storage
 from gfobench.bench.config import USER_SET, RunConfig
+from gfobench.bench.isolation import Isolation
 from gfobench.bench.measure import ReferenceCache, check, measure
 from gfobench.bench.settings import Setting
 from gfobench.errors import InvalidProblem
@@ -226,15 +227,28 @@ def task_rows(task: Task, solver: Solver, refs: ReferenceCache, warmup: int
         yield result_row(case, a, s, r, measure(solver, case.problem, s), refs)
 
 
+def isolated_rows(task: Task, isolation: Isolation, refs: ReferenceCache, warmup: int
+                  ) -> Iterator[dict]:
+    """``task_rows`` with the solves in the algorithm's worker process (``isolation``): a
+    solve killed at its hard limit or a dead worker still gives every repetition's row."""
+    a, s, case, reps = task
+    refs.get((case.set, case.name), case.problem)  # off every clock
+    for r, result in isolation.results(a, case.problem, s, warmup, reps):
+        yield result_row(case, a, s, r, result, refs)
+
+
 def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
              algs: Sequence[str], solvers: dict[str, Solver], refs: ReferenceCache, *,
-             progress: Progress | None = None, summary: RunSummary | None = None
-             ) -> RunSummary:
-    """Measure every missing row of the grid and add it to ``table``."""
+             progress: Progress | None = None, summary: RunSummary | None = None,
+             isolation: Isolation | None = None) -> RunSummary:
+    """Measure every missing row of the grid and add it to ``table``: in worker processes
+    through ``isolation``, or (None) in this process with ``solvers``."""
     summary = summary or RunSummary()
     for task in pending_tasks(config, table, cases, algs, summary):
         a, s, case, _ = task
-        for row in task_rows(task, solvers[a], refs, config.warmup):
+        rows = (task_rows(task, solvers[a], refs, config.warmup) if isolation is None
+                else isolated_rows(task, isolation, refs, config.warmup))
+        for row in rows:
             table.add([row])  # journaled at once: a kill loses no measured row
             summary.rows += 1
             summary.statuses.setdefault(a, Counter())[row["status"]] += 1

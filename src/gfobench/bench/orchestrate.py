@@ -22,6 +22,7 @@ from gfobench.bench.grid import (
     files_digest,
     run_grid,
 )
+from gfobench.bench.isolation import Isolation, make_solver
 from gfobench.bench.liqin import collect as collect_liqin
 from gfobench.bench.measure import ReferenceCache
 from gfobench.bench.metadata import (
@@ -86,11 +87,6 @@ def algorithm_info(name: str) -> dict:
             "max_contacts": cls.max_contacts, "max_repeat": cls.max_repeat}
 
 
-def make_solver(name: str) -> Solver:
-    """A solver that does not record per-iterate forces (history is not needed here)."""
-    return algorithms.get(name, record=False)
-
-
 def run(config: RunConfig, *, argv: Sequence[str] | None = None,
         progress: ProgressSink | None = None) -> RunSummary:
     """Measure everything ``config`` asks for that ``config.out`` does not hold yet."""
@@ -136,9 +132,16 @@ def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
         total = count_grid_solves(config, cases, algs, table) + (
             plan.pending_steps if plan else 0)
         progress.start(max(total, 1))
-        grid = distributed.run_grid if config.distributed else run_grid  # trajectory: serial
-        grid(config, table, cases, algs, solvers, refs, progress=progress.update,
-             summary=summary)
+        if config.distributed:  # in-process on every dask worker
+            distributed.run_grid(config, table, cases, algs, solvers, refs,
+                                 progress=progress.update, summary=summary)
+        elif config.in_process:
+            run_grid(config, table, cases, algs, solvers, refs, progress=progress.update,
+                     summary=summary)
+        else:  # a worker process per algorithm (bench/isolation.py)
+            with Isolation() as isolation:
+                run_grid(config, table, cases, algs, solvers, refs,
+                         progress=progress.update, summary=summary, isolation=isolation)
         table.flush()
         if plan is not None:
             summary.trajectory_rows = run_trajectory(plan, solvers, refs,

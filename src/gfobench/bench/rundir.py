@@ -21,7 +21,7 @@ from gfobench.errors import GfobenchError, RunDirError
 
 #: RunConfig fields that do not change what a run measures (where it runs: a run resumes
 #: with another number of workers or on another cluster)
-NOT_IN_KEY = ("out", "rerun", "workers", "scheduler", "chunk_s")
+NOT_IN_KEY = ("out", "rerun", "workers", "scheduler", "chunk_s", "in_process")
 LOCK = ".lock"
 
 

@@ -55,6 +55,9 @@ def add_parser(subparsers) -> None:
     p.add_argument("--chunk-seconds", type=float, metavar="S",
                    help="with --workers/--scheduler: at least S estimated seconds of solves "
                         "per dask task (default 0.5)")
+    p.add_argument("--in-process", action="store_true",
+                   help="solve in this process (debugging): no worker process per algorithm, "
+                        "so a solver that hangs or crashes stops the run")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=handle)
 
@@ -163,6 +166,10 @@ def _where(cfg, args):
         if not args.chunk_seconds > 0:
             raise UsageError(f"--chunk-seconds must be > 0, got {args.chunk_seconds}")
         cfg = replace(cfg, chunk_s=args.chunk_seconds)
+    if args.in_process:
+        if cfg.distributed:
+            raise UsageError("--in-process and --workers/--scheduler exclude each other")
+        cfg = replace(cfg, in_process=True)
     return cfg
 
 
@@ -183,7 +190,8 @@ def command_line(args) -> list[str]:
     if args.scheduler is not None:
         argv += ["--scheduler", args.scheduler]
     argv += ["--out", args.out or "runs/<date-time>"]
-    argv += [f"--{f.replace('_', '-')}" for f in ("quick", "rerun", "no_progress")
+    argv += [f"--{f.replace('_', '-')}" for f in ("quick", "rerun", "in_process",
+                                                          "no_progress")
              if getattr(args, f)]
     return argv
 
@@ -215,7 +223,8 @@ def handle(args) -> int:
 
 
 _SHORT = {"optimal": "opt", "feasible": "feas", "infeasible": "inf", "singular": "sing",
-          "max_iter": "max", "time_limit": "time", "failed": "fail", "wrong": "WRONG"}
+          "max_iter": "max", "time_limit": "time", "failed": "fail", "crashed": "crash",
+          "wrong": "WRONG"}
 
 
 def print_summary(out, summary, console) -> None:

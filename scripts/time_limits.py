@@ -1,0 +1,97 @@
+#!/usr/bin/env python
+"""Does every solver honour ``time_limit``?  Wall time of ``solver.solve(p, time_limit=T)``
+against the contract ``1.2 T + 5 ms`` (issue 10, item 4).
+
+Usage::
+
+    PYTHONPATH=src python scripts/time_limits.py [--limits 0.001 0.005 0.02 0.1]
+        [--contacts 12 24 30] [--repeat 3] [-a cvxpy-scs ...] [--markdown]
+
+Grasps: the scaling set (``generate("scaling", 16, seed=0)``: two grasps per number of
+contacts 3..30), those with the ``--contacts`` counts an algorithm runs on (``max_contacts``;
+an algorithm capped below them gets its largest allowed ones).  Per (algorithm, grasp), one
+unlimited solve first fills the off-line cache (the time limit covers the on-line solve,
+not the first solve's off-line setup), then ``--repeat`` solves per limit, GC paused, wall
+time around ``solve``.  Printed per algorithm: the worst wall / T, the median and maximum
+of the excess ``wall - (1.2 T + 5 ms)`` (<= 0: within the contract) and the statuses.
+"""
+
+from __future__ import annotations
+
+import argparse
+import gc
+import statistics
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+if str(SRC) not in sys.path:
+    sys.path.insert(0, str(SRC))
+
+from gfobench import algorithms  # noqa: E402
+from gfobench.problems.generators import SCALING_CONTACTS, generate  # noqa: E402
+from gfobench.threads import limit_threads  # noqa: E402
+
+FACTOR, SLACK = 1.2, 0.005  # the contract: wall <= 1.2 T + 5 ms
+
+
+def grasps_for(name: str, problems: list, contacts: list[int]) -> list:
+    cap = algorithms.solver_class(name).max_contacts
+    allowed = [p for p in problems if cap is None or p.k <= cap]
+    chosen = [p for p in allowed if p.k in contacts]
+    if not chosen:  # capped below the asked sizes: its largest grasps
+        top = sorted({p.k for p in allowed})[-len(contacts):]
+        chosen = [p for p in allowed if p.k in top]
+    return chosen
+
+
+def measure(name: str, problems: list, limits: list[float], repeat: int) -> dict:
+    solver = algorithms.get(name, record=False)
+    excess, ratios, statuses = [], [], Counter()
+    for p in problems:
+        solver.solve(p)  # the off-line cache, unlimited
+        for T in limits:
+            for _ in range(repeat):
+                gc.disable()
+                t0 = time.perf_counter()
+                r = solver.solve(p, time_limit=T)
+                wall = time.perf_counter() - t0
+                gc.enable()
+                excess.append(wall - (FACTOR * T + SLACK))
+                ratios.append(wall / T)
+                statuses[str(r.status)] += 1
+    return {"algorithm": name, "solves": len(excess), "worst_ratio": max(ratios),
+            "median_excess_ms": 1e3 * statistics.median(excess),
+            "max_excess_ms": 1e3 * max(excess), "within": sum(e <= 0 for e in excess),
+            "statuses": ", ".join(f"{k} {v}" for k, v in statuses.most_common())}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--limits", type=float, nargs="+", default=[0.001, 0.005, 0.02, 0.1])
+    ap.add_argument("--contacts", type=int, nargs="+", default=[12, 24, 30])
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("-a", "--algorithm", action="append", default=None)
+    args = ap.parse_args(argv)
+    names = args.algorithm or algorithms.available()
+    for a in names:
+        algorithms.solver_class(a)  # every solver library loaded, then one thread each
+    limit_threads()
+    problems = generate("scaling", 2 * len(SCALING_CONTACTS), seed=0)
+    print(f"limits {args.limits} s, contacts {args.contacts}, {args.repeat} solves each; "
+          f"contract wall <= {FACTOR} T + {1e3 * SLACK:g} ms\n")
+    print("| algorithm | solves | within | worst wall/T | median excess ms | "
+          "max excess ms | statuses |")
+    print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")
+    for a in names:
+        r = measure(a, grasps_for(a, problems, args.contacts), args.limits, args.repeat)
+        print(f"| {a} | {r['solves']} | {r['within']} | {r['worst_ratio']:.2f} | "
+              f"{r['median_excess_ms']:.2f} | {r['max_excess_ms']:.2f} | {r['statuses']} |",
+              flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

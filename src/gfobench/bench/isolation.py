@@ -1,0 +1,243 @@
+"""The grid's solves in a worker process per algorithm, under a hard limit.
+
+A foreign solver can block inside one call, ignoring its time limit, or bring the process
+down; ``gfobench run`` therefore solves in a child process (``spawn``), one per algorithm
+at a time (the grid's tasks are algorithm-major).  The child builds the solver
+(``factory(name)``, a module-level function pickled by name), limits every BLAS/OpenMP pool
+to one thread, warms itself up on Example 1 (numba caches, cvxpy) and then serves
+requests: one problem and setting, ``warmup`` unrecorded solves, one timed solve per
+repetition, each ``SolveResult`` sent as soon as it is measured.  Timing stays in the child
+(the harness's clock); the parent keeps references, checks and rows.
+
+The parent waits for each result at most ``HardLimits.hard(setting)``; for the first
+result of a request also the warm-up solves and ``setup_s`` for the off-line setup (a cvxpy
+compilation).  On overrun the worker is killed (SIGKILL): that repetition is a
+``time_limit`` result saying so, the task's remaining repetitions are ``time_limit``
+results marked "not run", and the next request starts a fresh worker.  A worker that dies
+gives ``crashed`` results carrying its exit code.  Either way every repetition of the grid
+gets its row and the run goes on.
+"""
+
+from __future__ import annotations
+
+import math
+import multiprocessing as mp
+import os
+import time
+import warnings
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from typing import Any
+
+from gfobench import algorithms
+from gfobench.algorithms.base import Solver, SolveResult, Status
+from gfobench.bench.measure import measure
+from gfobench.bench.settings import Setting
+from gfobench.problems.problem import GraspProblem
+
+HARD_FLOOR_S = 10.0  # s: no solve is killed sooner (a loaded machine, a GC pause)
+HARD_FACTOR = 5.0  # the hard limit in units of the setting's time limit, above the floor
+SETUP_S = 60.0  # s more for the first result of a request: warm-up and off-line setup
+STARTUP_S = 300.0  # s for a fresh worker to import, load numba caches and warm up
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+               "NUMBA_NUM_THREADS")
+
+Factory = Callable[[str], Solver]
+
+
+def make_solver(name: str) -> Solver:
+    """The default factory: the registered algorithm, without per-iterate history."""
+    return algorithms.get(name, record=False)
+
+
+@dataclass(frozen=True)
+class HardLimits:
+    """When the parent gives up on a worker (module constants; tests pass small ones)."""
+
+    floor_s: float = HARD_FLOOR_S
+    factor: float = HARD_FACTOR
+    setup_s: float = SETUP_S
+    startup_s: float = STARTUP_S
+
+    def hard(self, setting: Setting) -> float:
+        """Seconds one timed solve may take before its worker is killed."""
+        return max(self.floor_s, self.factor * setting.time_limit)
+
+    def first(self, setting: Setting, warmup: int) -> float:
+        """Seconds the first result of a request may take: warm-up solves and setup too."""
+        return self.setup_s + (warmup + 1) * self.hard(setting)
+
+
+def _serve(conn: Connection, name: str, factory: Factory) -> None:
+    """The worker: build, warm up, say ready, then answer requests until None."""
+    warnings.simplefilter("ignore")  # the solvers' warnings: their statuses say it
+    from gfobench.problems.paper import example1
+    from gfobench.threads import limit_threads
+
+    solver = factory(name)
+    limit_threads()
+    solver.solve(example1(), time_limit=1.0)
+    limit_threads()  # again: the first solve loads the conic solvers' OpenMP
+    conn.send(("ready", os.getpid()))
+    while (request := conn.recv()) is not None:
+        problem, setting, warmup, reps = request
+        problem.prepare()  # grasp data off the clock
+        for _ in range(warmup):
+            measure(solver, problem, setting)
+        for r in reps:
+            conn.send(("result", r, measure(solver, problem, setting)))
+
+
+def _aborted(name: str, status: Status, message: str, solve_s: float = math.nan
+             ) -> SolveResult:
+    return SolveResult(name, status, None, message=message, solve_s=solve_s)
+
+
+class Worker:
+    """One algorithm's worker process, restarted after a kill or a crash."""
+
+    def __init__(self, name: str, factory: Factory = make_solver,
+                 limits: HardLimits | None = None) -> None:
+        self.name, self.factory = name, factory
+        self.limits = limits or HardLimits()
+        self.ctx = mp.get_context("spawn")
+        self.process: Any = None
+        self.conn: Connection | None = None
+        self.busy = False  # a request's results are still due (a consumer left early)
+        self.restarts = 0
+
+    def _start(self) -> None:
+        for var in THREAD_VARS:
+            os.environ.setdefault(var, "1")
+        parent, child = self.ctx.Pipe()
+        self.process = self.ctx.Process(target=_serve, args=(child, self.name, self.factory),
+                                        daemon=True, name=f"gfobench-{self.name}")
+        self.process.start()
+        child.close()
+        self.conn = parent
+
+    def _receive(self, timeout: float) -> tuple | None:
+        """The next message; None on timeout; EOFError when the worker died."""
+        assert self.conn is not None
+        if not self.conn.poll(timeout):
+            return None
+        return self.conn.recv()
+
+    def _ready(self) -> str:
+        """Start the worker if needed; "" when it is ready, else why it is not."""
+        if self.process is not None and self.process.is_alive() and not self.busy:
+            return ""
+        if self.busy:
+            self.kill()
+        else:
+            self.stop()
+        self._start()
+        try:
+            msg = self._receive(self.limits.startup_s)
+        except (EOFError, OSError):
+            return f"worker died while starting ({self._exit_code()})"
+        if msg is None:
+            self.stop()
+            return f"worker not ready after {self.limits.startup_s:.0f} s (killed)"
+        return ""
+
+    def _exit_code(self) -> str:
+        if self.process is None:
+            return "no process"
+        self.process.join(5)
+        code = self.process.exitcode
+        return f"exit code {code}" if code is not None else "exit code unknown"
+
+    def results(self, problem: GraspProblem, setting: Setting, warmup: int,
+                reps: Sequence[int]) -> Iterator[tuple[int, SolveResult]]:
+        """(repetition, result) for every repetition in ``reps``, in order, whatever
+        happens to the worker."""
+        reps = list(reps)
+        why = self._ready()
+        if why:
+            for r in reps:
+                yield r, _aborted(self.name, Status.CRASHED, f"not run: {why}")
+            return
+        assert self.conn is not None
+        self.conn.send((problem, setting, warmup, reps))
+        self.busy = True
+        limit = self.limits.first(setting, warmup)
+        for i, r in enumerate(reps):
+            t0 = time.monotonic()
+            try:
+                msg = self._receive(limit)
+            except (EOFError, OSError):
+                code = self._exit_code()
+                self.kill()
+                yield r, _aborted(self.name, Status.CRASHED, f"worker died ({code}) during "
+                                  f"repetition {r}", time.monotonic() - t0)
+                yield from self._not_run(reps[i + 1:], f"the worker died in repetition {r}",
+                                         Status.CRASHED)
+                return
+            if msg is None:
+                waited = time.monotonic() - t0
+                self.kill()
+                yield r, _aborted(self.name, Status.TIME_LIMIT, f"killed after {waited:.1f} "
+                                  f"s: no answer within the hard limit {limit:.1f} s (time "
+                                  f"limit {setting.time_limit:g} s)", waited)
+                yield from self._not_run(reps[i + 1:], f"repetition {r} was killed",
+                                         Status.TIME_LIMIT)
+                return
+            if i == len(reps) - 1:
+                self.busy = False
+            yield r, msg[2]
+            limit = self.limits.hard(setting)
+
+    def _not_run(self, reps: Sequence[int], why: str, status: Status
+                 ) -> Iterator[tuple[int, SolveResult]]:
+        for r in reps:
+            yield r, _aborted(self.name, status, f"not run: {why}")
+
+    def stop(self) -> None:
+        """End the worker: asked to when idle, killed otherwise."""
+        if self.process is not None and self.process.is_alive() and not self.busy:
+            try:
+                self.conn.send(None)  # type: ignore[union-attr]
+                self.process.join(2)
+            except OSError:
+                pass
+        self.kill()
+
+    def kill(self) -> None:
+        """SIGKILL the worker (if alive) and forget it; the next request starts another."""
+        if self.process is not None:
+            if self.process.is_alive():
+                self.process.kill()
+                self.restarts += 1
+            self.process.join(5)
+        if self.conn is not None:
+            self.conn.close()
+        self.process, self.conn, self.busy = None, None, False
+
+
+class Isolation:
+    """The grid's workers: one process at a time, for the algorithm being measured."""
+
+    def __init__(self, factory: Factory = make_solver, limits: HardLimits | None = None
+                 ) -> None:
+        self.factory, self.limits = factory, limits or HardLimits()
+        self.worker: Worker | None = None
+
+    def results(self, name: str, problem: GraspProblem, setting: Setting, warmup: int,
+                reps: Sequence[int]) -> Iterator[tuple[int, SolveResult]]:
+        if self.worker is None or self.worker.name != name:
+            self.close()
+            self.worker = Worker(name, self.factory, self.limits)
+        yield from self.worker.results(problem, setting, warmup, reps)
+
+    def close(self) -> None:
+        if self.worker is not None:
+            self.worker.stop()
+            self.worker = None
+
+    def __enter__(self) -> Isolation:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
