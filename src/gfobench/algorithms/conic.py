@@ -9,6 +9,9 @@ import scipy.sparse as sp
 
 from gfobench.algorithms.base import Deadline, Status
 
+#: the smallest time limit handed to a foreign solver (0 means "no limit" to OSQP and SCS)
+LIMIT_FLOOR_S = 1e-5
+
 
 class BalanceStack:
     """The CSC pattern of ``[G; C]`` with the 6 x n block G stored dense at the top.
@@ -59,7 +62,7 @@ def clarabel_settings(tol: float, max_iter: int, deadline: Deadline) -> clarabel
     for key, value in clarabel_tolerances(tol).items():
         setattr(st, key, value)
     st.max_iter = max_iter
-    limit = deadline.remaining()
+    limit = deadline.remaining(floor=LIMIT_FLOOR_S)
     if limit is not None:
         st.time_limit = limit
     return st

@@ -20,6 +20,11 @@ Tolerance mapping (``tol`` is the target absolute suboptimality in phi):
   ``max_iters = max_iter``, the deadline as ``time_limit_secs``.  SCS is first order: its
   default ``tol`` is 1e-6.
 
+Deadline: cvxpy canonicalizes and unpacks outside the solver's clock, so the solver's own
+limit is what remains minus that overhead, learned from the calls seen
+(``gfobench.algorithms.budget.CallCost``); a deadline shorter than the fastest call seen
+returns ``time_limit`` without calling cvxpy.
+
 Status mapping: cvxpy ``optimal``/``optimal_inaccurate`` -> ``optimal`` (the harness verifies
 the point independently), unless the iteration or time limit was reached (``max_iter`` /
 ``time_limit``); ``infeasible``/``infeasible_inaccurate`` -> ``infeasible``; anything else
@@ -28,8 +33,9 @@ the point independently), unless the iteration or time limit was reached (``max_
 
 from __future__ import annotations
 
+import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import cvxpy as cp
@@ -37,6 +43,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from gfobench.algorithms.base import Deadline, RunOutput, Solver, Status
+from gfobench.algorithms.budget import CallCost
 from gfobench.algorithms.conic import clarabel_tolerances
 from gfobench.problems.grasp import BlockLMI
 from gfobench.problems.problem import GraspProblem
@@ -76,6 +83,7 @@ class MaxdetModel:
     G: cp.Parameter
     f_o: cp.Parameter
     e0: cp.Parameter
+    cost: CallCost = field(default_factory=CallCost)  # cvxpy's overhead, learned
 
     def assign(self, problem: GraspProblem) -> None:
         self.G.value = problem.G
@@ -132,7 +140,13 @@ class _CvxpyMaxdet(Solver):
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
         model: MaxdetModel = offline
         model.assign(problem)
-        opts = self.solver_options(tol, max_iter, deadline.remaining())
+        remaining = deadline.remaining(floor=0.0)
+        if model.cost.hopeless(remaining):
+            assert remaining is not None
+            return RunOutput(Status.TIME_LIMIT,
+                             message=f"cvxpy/{self.solver}: {model.cost.message(remaining)}")
+        opts = self.solver_options(tol, max_iter, model.cost.solver_limit(remaining))
+        t0 = time.perf_counter()
         try:
             with warnings.catch_warnings():  # "may be inaccurate": the status says so
                 warnings.simplefilter("ignore", UserWarning)
@@ -143,6 +157,8 @@ class _CvxpyMaxdet(Solver):
                                  "no solution (least-squares residual > 0)")
             return RunOutput(Status.FAILED, message=f"{self.solver}: {exc}")
         stats = model.problem.solver_stats
+        model.cost.observe(time.perf_counter() - t0,
+                           inside=stats.solve_time if stats is not None else None)
         iterations = int(stats.num_iters or 0) if stats is not None else 0
         status = _status(model.problem.status, iterations, max_iter, deadline)
         x = model.x.value

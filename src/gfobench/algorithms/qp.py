@@ -26,9 +26,11 @@ cone (1e-7) checks hold at every setting: ``eps = min(tol, 1e-7)``.  OSQP: ``eps
 it succeeds), ``max_iter`` (default 50000: ADMM needs ~1000 iterations on typical grasps)
 and ``time_limit`` from the harness; every solve is cold (x, y = 0 unless ``start`` is given;
 rho reset) so results do not depend on the order of the problems.  proxsuite (dense
-ProxQP): ``eps_abs = eps``, ``eps_rel = 0``, ``max_iter`` (it has no time limit: the
-deadline is not enforced), no initial guess unless ``start`` is given; both infeasibility
-thresholds 1e-8 (the default 1e-4 declares badly scaled but
+ProxQP): ``eps_abs = eps``, ``eps_rel = 0``, ``max_iter`` (it has no time limit: the deadline
+caps ``max_iter``, its outer iterations, by the cost per outer iteration seen in earlier
+calls, and a deadline shorter than the fastest call seen returns ``time_limit`` at once;
+``gfobench run`` bounds the rest by its worker process), no initial guess unless ``start``
+is given; both infeasibility thresholds 1e-8 (the default 1e-4 declares badly scaled but
 feasible grasps infeasible).
 Status: solved -> optimal, (primal) infeasible -> infeasible, iteration limit -> max_iter,
 time limit -> time_limit, anything else -> failed; an "inaccurate" OSQP status returned at
@@ -38,7 +40,8 @@ the iteration limit counts as max_iter.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -47,7 +50,8 @@ import proxsuite
 import scipy.sparse as sp
 
 from gfobench.algorithms.base import Option, RunOutput, Solver, Status, WarmStart
-from gfobench.algorithms.conic import BalanceStack
+from gfobench.algorithms.budget import CallCost
+from gfobench.algorithms.conic import LIMIT_FLOOR_S, BalanceStack
 from gfobench.errors import InvalidOption
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
@@ -177,7 +181,9 @@ class QpOSQP(_PyramidQP):
         u = np.concatenate((problem.wrench, np.zeros(m - 6)))
         solver.update(q=self.normal_weight * problem.weights, l=l, u=u,
                       Ax=off.structure.stack.data(problem.G))
-        limit = deadline.remaining()
+        if deadline.passed():
+            return RunOutput(Status.TIME_LIMIT, message="osqp: not started, deadline passed")
+        limit = deadline.remaining(floor=LIMIT_FLOOR_S)
         solver.update_settings(eps_abs=min(tol, FEAS_CAP), eps_rel=0.0, max_iter=max_iter,
                                time_limit=1e10 if limit is None else limit, rho=off.rho)
         x0 = np.zeros(problem.n) if start is None else np.asarray(start, float)
@@ -201,6 +207,7 @@ _PROX_STATUS = {
 class _ProxOffline:
     structure: QpStructure
     qp: Any  # proxsuite.proxqp.dense.QP, initialized once; re-used through update()
+    cost: CallCost = field(default_factory=CallCost)  # its own time limit: none, learned
 
 
 class QpProxsuite(_PyramidQP):
@@ -220,19 +227,30 @@ class QpProxsuite(_PyramidQP):
         return _ProxOffline(s, qp)
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
-        qp = offline.qp
+        qp, cost = offline.qp, offline.cost
+        remaining = deadline.remaining(floor=0.0)
+        if cost.hopeless(remaining):
+            assert remaining is not None
+            return RunOutput(Status.TIME_LIMIT, message=f"proxsuite: {cost.message(remaining)}")
+        cap = cost.iterations(remaining, max_iter)
         qp.settings.eps_abs = min(tol, FEAS_CAP)
         qp.settings.eps_rel = 0.0
-        qp.settings.max_iter = max_iter
+        qp.settings.max_iter = cap
         qp.settings.eps_primal_inf = qp.settings.eps_dual_inf = EPS_INFEASIBLE
         qp.settings.initial_guess = (proxsuite.proxqp.InitialGuess.NO_INITIAL_GUESS
                                      if start is None else
                                      proxsuite.proxqp.InitialGuess.WARM_START)
+        t0 = time.perf_counter()
         qp.update(g=self.normal_weight * problem.weights, A=problem.G, b=problem.wrench)
         if start is None:
             qp.solve()
         else:
             qp.solve(np.asarray(start, float), None, None)
-        name = str(qp.results.info.status).rsplit(".", 1)[-1]
-        return self.output(problem, _PROX_STATUS.get(name, Status.FAILED), qp.results.x,
-                           f"proxsuite: {name}", int(qp.results.info.iter))
+        info = qp.results.info
+        cost.observe(time.perf_counter() - t0, units=int(info.iter_ext))
+        name = str(info.status).rsplit(".", 1)[-1]
+        status = _PROX_STATUS.get(name, Status.FAILED)
+        message = f"proxsuite: {name}"
+        if status == Status.MAX_ITER and cap < max_iter:
+            status, message = Status.TIME_LIMIT, f"{message} (max_iter {cap}: the time limit)"
+        return self.output(problem, status, qp.results.x, message, int(info.iter))

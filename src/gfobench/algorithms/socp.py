@@ -98,6 +98,8 @@ class SocpClarabel(Solver):
         b = np.zeros(A.shape[0])
         b[:6] = problem.wrench
         b[s.normal_rows] = -self.margin
+        if deadline.passed():
+            return RunOutput(Status.TIME_LIMIT, message="clarabel: not started, deadline passed")
         solver = clarabel.DefaultSolver(s.P, problem.weights, A, b, s.cones,
                                         clarabel_settings(tol, max_iter, deadline))
         sol = solver.solve()
