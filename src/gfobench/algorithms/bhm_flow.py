@@ -89,7 +89,8 @@ def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix,
     """The paper's full projection: B B^T formed from the whole B and factored, for this grasp.
 
     With a finite ``deadline`` the factorization goes in panels of PANEL columns and raises
-    DeadlinePassed between two panels once it has passed; otherwise it is one dpotrf.
+    DeadlinePassed before a panel that would pass it (a panel costs at most the one before:
+    the trailing block shrinks); otherwise it is one dpotrf.
     """
     b1, b2 = _csr(B1), _csr(B2)
     L = kf.gram(*b1, *b2, B1.shape[1])
@@ -99,12 +100,14 @@ def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix,
     else:
         X, Li, W, coef = np.empty((PANEL, PANEL)), np.empty((PANEL, PANEL)), \
             np.empty((m, PANEL)), np.array([1.0, 0.0, -1.0])
-        ok, k = True, 0
+        ok, k, last = True, 0, 0.0
         while ok and k < m:
-            if deadline.passed():
+            t0 = time.perf_counter()
+            if t0 + last > deadline.t_end:  # the next panel costs at most the last one
                 raise DeadlinePassed(f"deadline passed at column {k} of {m} of B B^T")
             ok = kf.factor_panels(L, k, min(k + PANEL, m), X, Li, W, coef)
             k += PANEL
+            last = time.perf_counter() - t0
     if not ok:
         raise np.linalg.LinAlgError("B B^T is not positive definite")
     return KernelProjection(kb.FULL, (*b1, *b2, L, _I0, _I0[:0], _F1, _F2, _R0, _F2))
