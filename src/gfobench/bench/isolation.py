@@ -6,8 +6,9 @@ at a time (the grid's tasks are algorithm-major).  The child builds the solver
 (``factory(name)``, a module-level function pickled by name), limits every BLAS/OpenMP pool
 to one thread, warms itself up on Example 1 (numba caches, cvxpy) and then serves
 requests: one problem and setting, ``warmup`` unrecorded solves, one timed solve per
-repetition, each ``SolveResult`` sent as soon as it is measured.  Timing stays in the child
-(the harness's clock); the parent keeps references, checks and rows.
+repetition, each ``SolveResult`` sent as soon as it is measured; the next timed solve waits until
+the parent has checked it, so no check runs beside a timed solve.  Timing stays in the
+child (the harness's clock); the parent keeps references, checks and rows.
 
 The parent waits for each result at most ``HardLimits.hard(setting)``; for the first
 result of a request also the warm-up solves and ``setup_s`` for the off-line setup (a cvxpy
@@ -85,7 +86,9 @@ def _serve(conn: Connection, name: str, factory: Factory) -> None:
         problem.prepare()  # grasp data off the clock
         for _ in range(warmup):
             measure(solver, problem, setting)
-        for r in reps:
+        for i, r in enumerate(reps):
+            if i:
+                conn.recv()  # the parent has checked the last result: no solve beside it
             conn.send(("result", r, measure(solver, problem, setting)))
 
 
@@ -166,6 +169,8 @@ class Worker:
         for i, r in enumerate(reps):
             t0 = time.monotonic()
             try:
+                if i:
+                    self.conn.send("next")
                 msg = self._receive(limit)
             except (EOFError, OSError):
                 code = self._exit_code()
