@@ -28,6 +28,8 @@ from functools import lru_cache
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
+import numpy as np
+
 from gfobench.algorithms import get as get_solver
 from gfobench.problems.contact import Contact
 from gfobench.problems.fuzz import fuzz_grasp
@@ -78,7 +80,7 @@ def warm_up_problems() -> list[GraspProblem]:
     """Example 1 and a one-contact grasp (a finger pushing: n = 1 is a kernel signature
     of its own, compiled on first use), solved once by a worker before its first task."""
     push = GraspProblem((Contact.create([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], "FPC"),),
-                        [0.0, 0.0, 1.0, 0.0, 0.0, 0.0], None, "example-push")
+                        np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]), None, "example-push")
     return [example1(), push]
 
 
