@@ -116,3 +116,26 @@ def test_table_and_worst_cases(ref1):
     assert t.loc[("a", "all"), "hard"] == 2 and t.loc[("a", "all"), "hard_solved_%"] == 50.0
     w = worst(frame(rows))
     assert set(w) == {"a", "b"} and "false optimal" in w["a"][0] and "hang" in w["b"][0]
+
+
+def test_report_section_of_a_stored_fuzz_run(tmp_path, ref1):
+    import json
+
+    from gfobench.report.reliability import reliability_section
+
+    assert reliability_section(tmp_path) == ""
+    base = {"index": 0, "category": "mu", "name": "g", "k": 3, "models": "PCWF",
+            "wrench_norm": 10.0, "size": 0.1, "mu_min": 0.5, "rank_G": 6, "reference": "optimum",
+            "phi_star": ref1.phi, "time_limit": 1.0, "cond_GGt": 10.0}
+    rows = [base | {"algorithm": "a"} | judge(EX1, _result(ref1.reference.x), ref1, 0.01),
+            base | {"algorithm": "b"} | judge(EX1, _result(np.zeros(EX1.n)), ref1, 0.01)]
+    run = tmp_path / "fuzz-2"
+    run.mkdir()
+    frame(rows).to_csv(run / "rows.csv", index=False)
+    (run / "run.json").write_text(json.dumps({"command": "scripts/fuzz.py -n 1",
+                                              "time_limit": 1.0, "elapsed_s": 60.0}))
+    text = reliability_section(tmp_path)
+    assert "fuzz-2: 1 adversarial grasps" in text and "`scripts/fuzz.py -n 1`" in text
+    assert "**False claims (optimal or feasible): 1.**" in text
+    line_b = next(li for li in text.splitlines() if li.startswith("| b |"))
+    assert line_b.split("|")[7].strip() == "1"  # b's false_opt column

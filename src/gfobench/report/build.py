@@ -15,6 +15,7 @@ from gfobench.report.figures import figures
 from gfobench.report.hosts import hosts_section
 from gfobench.report.liqin import liqin_section
 from gfobench.report.paper import paper_section
+from gfobench.report.reliability import reliability_section
 from gfobench.report.results import finger_tables, status_tables
 from gfobench.report.special import near_singular_section, scaling_section
 from gfobench.report.summary import status_line, summary_section
@@ -45,6 +46,7 @@ def render(data: Stored, figs: Sequence[tuple[str, str]], out: Path | None = Non
         "", status_tables(data),
         "", scaling_section(data),
         "", near_singular_section(data),
+        "", reliability_section(out),
         "", "## Figures", "",
         "\n\n".join(f"![{cap}]({name})\n\n*{cap}*" for name, cap in figs) or "No figures.",
         "", settings_section(data),

@@ -1,0 +1,58 @@
+"""The reliability section: the fuzz runs stored beside the benchmark (``OUT/fuzz*/``,
+written by ``scripts/fuzz.py``), one table per run, per algorithm over all categories."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+
+from gfobench.reliability.table import markdown, summarize
+
+#: columns of the report's table (the run's own table.md has every column, per category)
+SHOWN = ("grasps", "hard", "hard_solved_%", "solved_%", "verified", "false_opt",
+         "false_inf", "infeasible", "other", "killed", "crashed", "late")
+
+
+def _rows(run: Path) -> pd.DataFrame | None:
+    for name, read in (("rows.parquet", pd.read_parquet), ("rows.csv", pd.read_csv)):
+        if (run / name).exists():
+            return read(run / name)
+    return None
+
+
+def reliability_section(out: Path | None) -> str:
+    """Markdown for every ``OUT/fuzz*`` directory with rows; "" when there is none."""
+    if out is None:
+        return ""
+    runs = sorted(p for p in Path(out).glob("fuzz*") if p.is_dir())
+    parts: list[str] = []
+    for run in runs:
+        df = _rows(run)
+        if df is None or df.empty:
+            continue
+        meta = json.loads((run / "run.json").read_text()) if (run / "run.json").exists() else {}
+        table = summarize(df, by_category=False)[["algorithm", *SHOWN]]
+        false = int(table["false_opt"].sum())
+        grasps = df["index"].nunique()
+        parts += [
+            f"### {run.name}: {grasps} adversarial grasps",
+            "",
+            f"Made by `{meta.get('command', 'scripts/fuzz.py')}` "
+            f"(time limit {meta.get('time_limit', '?')} s per solve, "
+            f"{meta.get('elapsed_s', 0.0) / 60:.0f} min, "
+            f"{meta.get('worker_restarts', 0)} worker restarts).  Every result judged "
+            "independently (`gfobench.reliability.judge`): balance relative to the wrench, "
+            "cones relative to the forces, gap to a checked reference optimum.  "
+            f"**False claims (optimal or feasible): {false}.**  `hard`: grasps with an "
+            "optimum and cond(G G^T) <= 1e8; `late`: wall time > 1.2 x the limit + 5 ms.  "
+            f"Per category: [{run.name}/table.md]({run.name}/table.md); worst cases: "
+            f"[{run.name}/worst.md]({run.name}/worst.md).",
+            "",
+            markdown(table),
+            "",
+        ]
+    if not parts:
+        return ""
+    return "\n".join(["## Reliability on adversarial grasps", "", *parts])
