@@ -78,8 +78,8 @@ def gap_bound(problem: GraspProblem, x: np.ndarray) -> float:
     lam2 = kclaims.decrement_terms(*args)  # nu = 0: S and u = R G H^-1 g
     if not math.isfinite(lam2):
         return math.inf
-    S_pinv = np.linalg.pinv(S, rcond=1e-12, hermitian=True)
-    for _ in range(2):  # nu -> the least-squares multipliers, then refined once
+    S_pinv = np.linalg.pinv(S, rcond=1e-14, hermitian=True)  # S can be ill-conditioned
+    for _ in range(3):  # nu -> the least-squares multipliers, then refined twice
         nu += S_pinv @ u
         lam2 = kclaims.decrement_terms(*args)
     lam = math.sqrt(lam2)

@@ -70,14 +70,13 @@ def clarabel_settings(tol: float, max_iter: int, deadline: Deadline) -> clarabel
 
 CLARABEL_STATUS = {
     "Solved": Status.OPTIMAL,
-    "AlmostSolved": Status.OPTIMAL,
-    "PrimalInfeasible": Status.INFEASIBLE,
-    "AlmostPrimalInfeasible": Status.INFEASIBLE,
+    "PrimalInfeasible": Status.INFEASIBLE,  # AlmostSolved, AlmostPrimalInfeasible: failed
     "MaxIterations": Status.MAX_ITER,
     "MaxTime": Status.TIME_LIMIT,
 }
 
 
 def clarabel_status(status: object) -> Status:
-    """Clarabel's status as a gfobench Status (anything unmapped: failed)."""
+    """Clarabel's status as a gfobench Status (anything unmapped, e.g. the reduced-accuracy
+    AlmostSolved: failed; the message keeps Clarabel's own status)."""
     return CLARABEL_STATUS.get(str(status), Status.FAILED)

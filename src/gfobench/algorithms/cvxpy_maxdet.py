@@ -25,10 +25,11 @@ limit is what remains minus that overhead, learned from the calls seen
 (``gfobench.algorithms.budget.CallCost``); a deadline shorter than the fastest call seen
 returns ``time_limit`` without calling cvxpy.
 
-Status mapping: cvxpy ``optimal``/``optimal_inaccurate`` -> ``optimal`` (the harness verifies
-the point independently), unless the iteration or time limit was reached (``max_iter`` /
-``time_limit``); ``infeasible``/``infeasible_inaccurate`` -> ``infeasible``; anything else
-(unbounded, solver error) -> ``failed``.
+Status mapping: cvxpy ``optimal`` -> ``optimal`` (and the harness still checks the point);
+``optimal_inaccurate`` -> ``time_limit`` / ``max_iter`` when a limit was reached, else
+``failed`` (never ``optimal``); ``infeasible`` -> ``infeasible``; anything else
+(``infeasible_inaccurate``, unbounded, solver error) -> ``failed``: the solver's message
+says which.
 """
 
 from __future__ import annotations
@@ -110,10 +111,10 @@ def _status(status: str, iterations: int, max_iter: int, deadline: Deadline) -> 
             return Status.TIME_LIMIT
         if status == cp.USER_LIMIT or iterations >= max_iter:
             return Status.MAX_ITER
-        return Status.OPTIMAL
-    if status in (cp.INFEASIBLE, cp.INFEASIBLE_INACCURATE):
+        return Status.FAILED  # optimal_inaccurate is never optimal
+    if status == cp.INFEASIBLE:
         return Status.INFEASIBLE
-    return Status.FAILED
+    return Status.FAILED  # infeasible_inaccurate, unbounded, solver error
 
 
 class _CvxpyMaxdet(Solver):

@@ -34,8 +34,9 @@ calls, and a deadline shorter than the fastest call seen returns ``time_limit`` 
 is given; both infeasibility thresholds 1e-8 (the default 1e-4 declares badly scaled but
 feasible grasps infeasible).
 Status: solved -> optimal, (primal) infeasible -> infeasible, iteration limit -> max_iter,
-time limit -> time_limit, anything else -> failed; an "inaccurate" OSQP status returned at
-the iteration limit counts as max_iter.
+time limit -> time_limit, anything else (OSQP's "solved inaccurate" and "primal infeasible
+inaccurate" among them) -> failed; an "inaccurate" OSQP status returned at the iteration
+limit counts as max_iter.
 """
 
 from __future__ import annotations
@@ -150,9 +151,7 @@ class _OsqpOffline:
 
 _OSQP_STATUS = {
     osqp.SolverStatus.OSQP_SOLVED: Status.OPTIMAL,
-    osqp.SolverStatus.OSQP_SOLVED_INACCURATE: Status.OPTIMAL,
-    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE: Status.INFEASIBLE,
-    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE_INACCURATE: Status.INFEASIBLE,
+    osqp.SolverStatus.OSQP_PRIMAL_INFEASIBLE: Status.INFEASIBLE,  # *_INACCURATE: failed
     osqp.SolverStatus.OSQP_MAX_ITER_REACHED: Status.MAX_ITER,
     osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED: Status.TIME_LIMIT,
 }

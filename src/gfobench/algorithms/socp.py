@@ -15,9 +15,9 @@ with ``margin > 0`` it is finite.
 
 Tolerance mapping: ``tol_gap_abs = tol``, ``tol_gap_rel = tol / 100``,
 ``tol_feas = clip(tol, 1e-12, 1e-8)`` (the gap in e0^T x, in the harness's units);
-``max_iter`` and the deadline pass through.  Status: Solved/AlmostSolved -> optimal,
-(Almost)PrimalInfeasible -> infeasible, MaxIterations -> max_iter, MaxTime -> time_limit,
-anything else -> failed.
+``max_iter`` and the deadline pass through.  Status: Solved -> optimal, PrimalInfeasible ->
+infeasible, MaxIterations -> max_iter, MaxTime -> time_limit, anything else (the
+reduced-accuracy AlmostSolved and AlmostPrimalInfeasible among them) -> failed.
 """
 
 from __future__ import annotations
