@@ -30,7 +30,7 @@ from gfobench.problems.problem import GraspProblem
 from gfobench.reliability import VERDICTS, FuzzPool, frame, markdown, summarize, worst
 from oracles import hang_solver
 
-CI_ALGORITHMS = ("liu-li", "htl", "socp-clarabel", "qp-proxsuite")
+CI_ALGORITHMS = ("liu-li", "htl", "maxdet-kkt", "socp-clarabel", "qp-proxsuite")
 CI_GRASPS = 110  # 10 of each category (the references of edge grasps take seconds)
 SAMPLE = fuzz_grasps(4 * len(CATEGORIES) * 10, seed=3)
 FPC, PCWF, SFCE = ContactModel.FPC, ContactModel.PCWF, ContactModel.SFCE
@@ -169,13 +169,20 @@ def _check_structure(df, count, algorithms):
     assert set(df["category"]) == set(CATEGORIES[: min(count, len(CATEGORIES))])
 
 
+def _assert_no_false_claims(df):
+    """Issue 10's target: no false optimal (or feasible) and no false infeasible."""
+    false = df[df["verdict"].isin(["false optimal", "false feasible", "false infeasible"])]
+    assert false.empty, "\n".join(f"{a}: {c}" for a, cs in worst(false).items() for c in cs)
+
+
 def test_a_bounded_fuzz_sample_through_the_watchdog_and_the_judge(capsys):
     pool, df = _run(CI_GRASPS, CI_ALGORITHMS)
     _check_structure(df, CI_GRASPS, CI_ALGORITHMS)
     verified = df[df["verdict"] == "verified"]
     assert (verified["balance_ok"] & verified["cone_ok"]).all()
     assert (df.loc[df["verdict"] == "false infeasible", "reference"] == "optimum").all()
-    with capsys.disabled():  # the counts, not asserted yet (issue 10 item 2 is in progress)
+    _assert_no_false_claims(df)
+    with capsys.disabled():
         print(f"\nfuzz sample: {CI_GRASPS} grasps, {pool.restarts} worker restarts")
         print(markdown(summarize(df, by_category=False)))
         for alg, cases in worst(df, per_algorithm=2).items():
@@ -201,3 +208,4 @@ def test_ten_thousand_grasps():
     pool, df = _run(count, CI_ALGORITHMS)
     _check_structure(df, count, CI_ALGORITHMS)
     print(markdown(summarize(df)))
+    _assert_no_false_claims(df)
