@@ -3,7 +3,7 @@
 The public API::
 
     import gfobench
-    result = gfobench.solve(problem, "liu-li")     # a SolveResult; never raises on a grasp
+    result = gfobench.solve(problem)   # maxdet-kkt; a SolveResult; never raises on a grasp
     check = gfobench.verify(problem, result, gfobench.reference_optimum(problem))
 """
 
@@ -70,7 +70,7 @@ def _solver(algorithm: str, options: dict[str, Any]) -> Solver:
 
 def solve(
     problem: GraspProblem,
-    algorithm: str = "liu-li",
+    algorithm: str = "maxdet-kkt",
     *,
     start: np.ndarray | None = None,
     tol: float | None = None,
@@ -78,7 +78,8 @@ def solve(
     time_limit: float | None = None,
     **options: Any,
 ) -> SolveResult:
-    """Solve ``problem`` with ``algorithm`` (``gfobench.available()`` lists them).
+    """Solve ``problem`` with ``algorithm`` (default ``maxdet-kkt``, the most reliable and
+    fastest in the fuzz and the benchmark; ``gfobench.available()`` lists them).
 
     ``start``: a previous solution's forces (warm start; what a solver does with it is its
     ``warm_start`` contract), ``tol``: target accuracy in phi, ``max_iter``, ``time_limit``

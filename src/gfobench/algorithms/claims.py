@@ -68,7 +68,8 @@ def _model_arrays(problem: GraspProblem) -> tuple[np.ndarray, ...]:
 def gap_bound(problem: GraspProblem, x: np.ndarray) -> float:
     """An upper bound on phi(x) - phi* from the Newton decrement lambda of phi on the affine
     set {G x = G x} (phi is self-concordant): -lambda - log(1 - lambda) for lambda < 1,
-    inf otherwise or outside the open cones.  Unit-free (the decrement is affine
+    plus the first-order move of phi* from G x to f_o, |nu . (G x - f_o)|; inf otherwise or
+    outside the open cones.  Unit-free (the decrement is affine
     invariant; moment rows are divided by L for the pseudo-inverse)."""
     rows, _ = _scales(problem)
     model, mu, c, off = _model_arrays(problem)
@@ -83,7 +84,12 @@ def gap_bound(problem: GraspProblem, x: np.ndarray) -> float:
         nu += S_pinv @ u
         lam2 = kclaims.decrement_terms(*args)
     lam = math.sqrt(lam2)
-    return -lam - math.log1p(-lam) if lam < 1.0 else math.inf
+    if not lam < 1.0:
+        return math.inf
+    # x balances G x, not f_o: phi* moves by ~ nu . R (G x - f_o) (nu: the multipliers of
+    # the R-scaled balance, large near the edge of the holdable set)
+    moved = abs(float(nu @ (rows * (problem.G @ xc - problem.wrench))))
+    return -lam - math.log1p(-lam) + moved
 
 
 def relative_balance(problem: GraspProblem, x: np.ndarray) -> float:

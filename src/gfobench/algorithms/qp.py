@@ -142,6 +142,10 @@ class _PyramidQP(Solver):
                          own_objective=qp_cost(x, problem.weights, self.normal_weight))
 
 
+OUTSIDE_RANGE = ("f_o is outside range(G) (the least-squares residual of G x = f_o): no force "
+                 "balances it; the QP solver is not called")
+
+
 @dataclass(eq=False)
 class _OsqpOffline:
     structure: QpStructure
@@ -176,6 +180,8 @@ class QpOSQP(_PyramidQP):
         return _OsqpOffline(s, solver, float(solver.settings.rho))
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        if not problem.balance_feasible:
+            return RunOutput(Status.INFEASIBLE, message=OUTSIDE_RANGE)
         off: _OsqpOffline = offline
         solver, m = off.solver, off.structure.stack.shape[0]
         l = np.concatenate((problem.wrench, np.full(m - 6, -np.inf)))
@@ -228,6 +234,8 @@ class QpProxsuite(_PyramidQP):
         return _ProxOffline(s, qp)
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        if not problem.balance_feasible:  # proxsuite was seen to hang on such equalities
+            return RunOutput(Status.INFEASIBLE, message=OUTSIDE_RANGE)
         qp, cost = offline.qp, offline.cost
         remaining = deadline.remaining(floor=0.0)
         if cost.hopeless(remaining):

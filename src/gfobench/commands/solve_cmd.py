@@ -17,7 +17,8 @@ def add_parser(subparsers) -> None:
     p = subparsers.add_parser("solve", help="solve a problem file (JSON)",
                               description="Solve a problem file and print per-contact forces.")
     p.add_argument("file", help="problem file (one problem or a problem set)")
-    p.add_argument("--algorithm", "-a", default="liu-li", help="algorithm (see gfobench list)")
+    p.add_argument("--algorithm", "-a", default="maxdet-kkt",
+                   help="algorithm (default maxdet-kkt; see gfobench list)")
     p.add_argument("--tol", type=float, default=None, help="target accuracy in phi")
     p.add_argument("--max-iter", type=int, default=None, help="the algorithm's iteration cap")
     p.add_argument("--time-limit", type=float, default=None, help="seconds per solve")
