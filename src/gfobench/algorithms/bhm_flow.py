@@ -52,6 +52,7 @@ class FlowResult:
 STEPS = ("bb", "fixed")
 CHUNK_S = 1e-3
 PANEL = 48  # columns of B B^T factored between two looks at the clock
+FIRST_PANEL = 4  # the first panel's columns: its time per column predicts the next panels'
 _I0, _F1, _F2 = np.zeros(1, np.int32), np.zeros(0), np.zeros((0, 0))
 _R0 = np.zeros(0, np.int64)
 
@@ -89,8 +90,9 @@ def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix,
     """The paper's full projection: B B^T formed from the whole B and factored, for this grasp.
 
     With a finite ``deadline`` the factorization goes in panels of PANEL columns and raises
-    DeadlinePassed before a panel that would pass it (a panel costs at most the one before:
-    the trailing block shrinks); otherwise it is one dpotrf.
+    DeadlinePassed before a panel that would pass it (a column costs at most the ones before:
+    the trailing block shrinks; the first panel has FIRST_PANEL columns, so even it fits a
+    short deadline); otherwise it is one dpotrf.
     """
     b1, b2 = _csr(B1), _csr(B2)
     L = kf.gram(*b1, *b2, B1.shape[1])
@@ -98,16 +100,18 @@ def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix,
     if deadline is None or deadline.t_end == math.inf:
         ok = kf.factor(L)
     else:
-        X, Li, W, coef = np.empty((PANEL, PANEL)), np.empty((PANEL, PANEL)), \
-            np.empty((m, PANEL)), np.array([1.0, 0.0, -1.0])
-        ok, k, last = True, 0, 0.0
+        coef = np.array([1.0, 0.0, -1.0])
+        work = {b: (np.empty((b, b)), np.empty((b, b)), np.empty((m, b)))
+                for b in (FIRST_PANEL, PANEL)}
+        ok, k, per_col = True, 0, 0.0
         while ok and k < m:
+            cols = FIRST_PANEL if k == 0 else PANEL  # a small first panel measures the speed
             t0 = time.perf_counter()
-            if t0 + last > deadline.t_end:  # the next panel costs at most the last one
+            if t0 + per_col * cols > deadline.t_end:  # a column costs at most the last ones
                 raise DeadlinePassed(f"deadline passed at column {k} of {m} of B B^T")
-            ok = kf.factor_panels(L, k, min(k + PANEL, m), X, Li, W, coef)
-            k += PANEL
-            last = time.perf_counter() - t0
+            ok = kf.factor_panels(L, k, min(k + cols, m), *work[cols], coef)
+            k += cols
+            per_col = (time.perf_counter() - t0) / cols
     if not ok:
         raise np.linalg.LinAlgError("B B^T is not positive definite")
     return KernelProjection(kb.FULL, (*b1, *b2, L, _I0, _I0[:0], _F1, _F2, _R0, _F2))
