@@ -29,6 +29,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -56,6 +57,16 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
                     help="a solve running this long is killed as a hang [s] (default 20)")
     ap.add_argument("--out", type=Path, default=Path("results/fuzz"))
     return ap.parse_args(argv)
+
+
+def _git_commit() -> str | None:
+    """The commit of the code that ran (None outside a git checkout)."""
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=SRC, capture_output=True,
+                             text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return out.stdout.strip() or None
 
 
 def _write(rows: list[dict], out: Path) -> Path:
@@ -114,7 +125,8 @@ def main(argv: list[str] | None = None) -> int:
         "count": args.count, "start": args.start, "seed": args.seed,
         "algorithms": algorithms, "time_limit": args.time_limit, "workers": args.workers,
         "kill_after": args.kill_after, "elapsed_s": elapsed, "rows": len(rows),
-        "worker_restarts": pool.restarts, "command": " ".join(sys.argv)}, indent=1))
+        "worker_restarts": pool.restarts, "command": " ".join(sys.argv),
+        "git_commit": _git_commit()}, indent=1))
     print(text + "\n")
     print(markdown(summarize(df, by_category=False)))
     print(f"\nper category: {args.out / 'table.md'}; worst cases: {args.out / 'worst.md'}; "

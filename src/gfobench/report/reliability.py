@@ -39,7 +39,9 @@ def reliability_section(out: Path | None) -> str:
         parts += [
             f"### {run.name}: {grasps} adversarial grasps",
             "",
-            f"Made by `{meta.get('command', 'scripts/fuzz.py')}` "
+            f"Made by `{meta.get('command', 'scripts/fuzz.py')}`"
+            + (f" at commit {meta['git_commit'][:7]}" if meta.get("git_commit") else "")
+            + " "
             f"(time limit {meta.get('time_limit', '?')} s per solve, "
             f"{meta.get('elapsed_s', 0.0) / 60:.0f} min, "
             f"{meta.get('worker_restarts', 0)} worker restarts).  Every result judged "
