@@ -130,3 +130,22 @@ def test_balance_floor_is_the_round_off_of_g_x():
     for off, ok in ((1e-12, False), (1e-17, True)):
         d = q.G.T @ np.linalg.solve(q.G @ q.G.T, np.full(6, off))  # G d = (off, ..., off)
         assert (relative_balance(q, ref.x + d) <= 1e-7) is ok, (off, relative_balance(q, ref.x + d))
+
+
+def test_a_max_det_claim_far_from_the_optimum_is_refuted_by_the_gap_bound():
+    """Fuzz grasp 2019 (edge-in): bhm-liqin stops with its own duality gap ~1e-11, but its
+    x misses balance by ~1e-9 where the multipliers are large, so phi is 1.6e-4 above
+    phi*; the decrement alone bounds the gap by 4e-12, the move of phi* catches it."""
+    from gfobench.algorithms import get
+    from gfobench.algorithms.claims import gap_bound
+    from gfobench.problems.fuzz import fuzz_grasp
+
+    p = fuzz_grasp(0, 2019)[1]
+    ref = reference_optimum(p)
+    r = get("bhm-liqin").solve(p, time_limit=5.0)
+    assert r.x is not None and p.objective(r.x) - ref.phi > 1e-5  # a real gap
+    assert r.status == Status.FAILED and "Newton decrement bounds" in r.message
+    assert gap_bound(p, r.x) >= p.objective(r.x) - ref.phi - 1e-9
+    assert gap_bound(p, ref.x) < 1e-8  # the optimum passes (allowed: 1.5e-5)
+    good = gfobench.solve(p, "maxdet-kkt")
+    assert good.status == Status.OPTIMAL and abs(good.objective - ref.phi) < 1e-8
