@@ -12,13 +12,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from gfobench.algorithms.base import SolveResult, Status
-from gfobench.algorithms.claims import relative_balance
+from gfobench.algorithms.claims import q_scale, relative_balance
 from gfobench.certificate import check_certificate
 from gfobench.problems.problem import GraspProblem
 from gfobench.reference import Reference
 
 BALANCE_TOL = 1e-6  # claims.relative_balance: relative, unit-free
-CONE_TOL = 1e-7  # non-strict solvers: lambda_min(Q(x)) >= -CONE_TOL * max(1, max x_n)
+CONE_TOL = 1e-7  # non-strict solvers: lambda_min(Q(x)) >= -CONE_TOL max |diag Q(x)|
 
 
 @dataclass(frozen=True)
@@ -75,7 +75,7 @@ def verify(
         x_bal = x + np.linalg.lstsq(problem.G, problem.wrench - problem.G @ x, rcond=None)[0]
         phi = problem.objective(x_bal)
         gap = phi - reference.phi if reference is not None and math.isfinite(phi) else math.inf
-        scale = max(1.0, float(np.max(np.abs(x[problem.normal_index]))))
+        scale = max(q_scale(problem, x), math.ulp(1.0))  # relative to Q(x)'s own scale
         inside = (cone > 0 and math.isfinite(phi)) if result.strict else (
             cone >= -CONE_TOL * scale)
         checks = balance <= BALANCE_TOL and inside

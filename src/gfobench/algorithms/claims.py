@@ -9,7 +9,7 @@ larger than a tiny wrench to the round-off of G x), with moments divided by the 
 size L = max ||p_i|| (the moment rows of G and f_o, and the torsions x_tau), so that
 neither the force nor the length unit
 changes it; the cone margin is lambda_min(Q(x)) (> 0 for strict solvers, >= -CONE_RTOL
-max|x_n| for boundary solvers).  ``gfobench.verify`` applies the same measures.
+max |diag Q(x)| for boundary solvers).  ``gfobench.verify`` applies the same measures.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from gfobench.kernels.blocks import contact_arrays
 from gfobench.kernels.claims import BALANCE_RTOL, FLOOR_W, ROUNDOFF  # noqa: F401
 from gfobench.problems.problem import GraspProblem
 
-CONE_RTOL = 1e-7  # boundary solvers: lambda_min(Q(x)) >= -CONE_RTOL max |x_n|
+CONE_RTOL = 1e-7  # boundary solvers: lambda_min(Q(x)) >= -CONE_RTOL max |diag Q(x)|
 GAP_RTOL = 1e-6  # max-det claims: the gap bound <= GAP_RTOL max(1, |phi|) + tol
 
 
@@ -79,9 +79,15 @@ def gap_bound(problem: GraspProblem, x: np.ndarray) -> float:
     lam2 = kclaims.decrement_terms(*args)  # nu = 0: S and u = R G H^-1 g
     if not math.isfinite(lam2):
         return math.inf
-    S_pinv = np.linalg.pinv(S, rcond=1e-14, hermitian=True)  # S can be ill-conditioned
-    for _ in range(3):  # nu -> the least-squares multipliers, then refined twice
-        nu += S_pinv @ u
+    # S is as ill-conditioned as H^-1 near the edge of the cones (1e-15 is seen): no
+    # cut-off of small eigenvalues, only of range(R G)'s complement (rank G < 6)
+    U = np.linalg.svd(rows[:, None] * problem.G)[0][:, :problem.rank_G]
+    Sr = U.T @ S @ U
+    for _ in range(4):  # nu -> the multipliers, refined: each step shrinks nu's error
+        try:
+            nu += U @ np.linalg.solve(Sr, U.T @ u)
+        except np.linalg.LinAlgError:
+            return math.inf
         lam2 = kclaims.decrement_terms(*args)
     lam = math.sqrt(lam2)
     if not lam < 1.0:
@@ -90,6 +96,13 @@ def gap_bound(problem: GraspProblem, x: np.ndarray) -> float:
     # the R-scaled balance, large near the edge of the holdable set)
     moved = abs(float(nu @ (rows * (problem.G @ xc - problem.wrench))))
     return -lam - math.log1p(-lam) + moved
+
+
+def q_scale(problem: GraspProblem, x: np.ndarray) -> float:
+    """The scale of Q(x): max |diag Q(x)| = max_i |a_i| (a_i = mu_i x_n,i; FPC: x_n,i)."""
+    model, mu, _, _ = _model_arrays(problem)
+    a = np.abs(x[problem.normal_index]) * np.where(model == cones.FPC, 1.0, mu)
+    return float(a.max()) if a.size else 0.0
 
 
 def relative_balance(problem: GraspProblem, x: np.ndarray) -> float:
@@ -105,8 +118,7 @@ def refuted(problem: GraspProblem, x: np.ndarray, strict: bool,
     ``evaluate(problem, x)`` if already known).  ``maxdet``: x claims to minimize phi to
     ``tol``, so the Newton decrement must bound the gap by GAP_RTOL max(1, |phi|) + tol."""
     phi, lam, bal = values if values is not None else evaluate(problem, x)
-    scale = float(np.max(np.abs(x[problem.normal_index]))) if x.size else 0.0
-    why = refuted_by(lam, bal, strict, scale)
+    why = refuted_by(lam, bal, strict, q_scale(problem, x))
     if why is None and maxdet and strict:
         allowed = GAP_RTOL * max(1.0, abs(phi)) + (tol if math.isfinite(tol) else 0.0)
         bound = gap_bound(problem, x)
@@ -117,7 +129,8 @@ def refuted(problem: GraspProblem, x: np.ndarray, strict: bool,
 
 
 def refuted_by(lam: float, bal: float, strict: bool, force_scale: float) -> str | None:
-    """``refuted`` from the measured lambda_min(Q(x)), relative balance and max |x_n|."""
+    """``refuted`` from the measured lambda_min(Q(x)), relative balance and the scale of
+    Q(x), max |diag Q(x)| (= max_i mu_i |x_n,i|, FPC: |x_n,i|)."""
     if not bal <= BALANCE_RTOL:
         return f"relative balance residual {bal:.1e} > {BALANCE_RTOL:g}"
     if strict and not lam > 0:
