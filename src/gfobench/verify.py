@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gfobench.algorithms.base import SolveResult, Status
-from gfobench.algorithms.claims import q_scale, relative_balance
+from gfobench.algorithms.claims import STRICT_RTOL, q_scale, relative_balance
 from gfobench.certificate import check_certificate
 from gfobench.problems.problem import GraspProblem
 from gfobench.reference import Reference
@@ -76,7 +76,7 @@ def verify(
         phi = problem.objective(x_bal)
         gap = phi - reference.phi if reference is not None and math.isfinite(phi) else math.inf
         scale = max(q_scale(problem, x), math.ulp(1.0))  # relative to Q(x)'s own scale
-        inside = (cone > 0 and math.isfinite(phi)) if result.strict else (
+        inside = (cone > STRICT_RTOL * scale and math.isfinite(phi)) if result.strict else (
             cone >= -CONE_TOL * scale)
         checks = balance <= BALANCE_TOL and inside
         if result.maxdet and check_gap:

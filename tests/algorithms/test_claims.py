@@ -149,3 +149,15 @@ def test_a_max_det_claim_far_from_the_optimum_is_refuted_by_the_gap_bound():
     assert gap_bound(p, ref.x) < 1e-8  # the optimum passes (allowed: 1.5e-5)
     good = gfobench.solve(p, "maxdet-kkt")
     assert good.status == Status.OPTIMAL and abs(good.objective - ref.phi) < 1e-8
+
+
+def test_a_feasible_point_on_the_cone_boundary_in_round_off_is_refused():
+    """Fuzz grasp 5268 cannot hold its wrench (maxdet-kkt certifies it); HTL phase I returned
+    t < 0 at forces ~3e16 N whose lambda_min(Q) is round-off of max |diag Q|."""
+    from gfobench.problems.fuzz import fuzz_grasp
+
+    p = fuzz_grasp(0, 5268)[1]
+    r = gfobench.solve(p, "htl-phase1")
+    assert r.status == Status.FAILED and "not strictly inside" in r.message
+    kkt = gfobench.solve(p, "maxdet-kkt")
+    assert kkt.status == Status.INFEASIBLE

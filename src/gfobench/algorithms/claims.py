@@ -8,8 +8,8 @@ Both tests are relative, so units do not change the answer: the balance residual
 larger than a tiny wrench to the round-off of G x), with moments divided by the grasp's
 size L = max ||p_i|| (the moment rows of G and f_o, and the torsions x_tau), so that
 neither the force nor the length unit
-changes it; the cone margin is lambda_min(Q(x)) (> 0 for strict solvers, >= -CONE_RTOL
-max |diag Q(x)| for boundary solvers).  ``gfobench.verify`` applies the same measures.
+changes it; the cone margin is lambda_min(Q(x)) relative to max |diag Q(x)| (> 1e-12 for
+strict solvers, >= -CONE_RTOL for boundary solvers).  ``gfobench.verify`` applies the same measures.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from gfobench.kernels.claims import BALANCE_RTOL, FLOOR_W, ROUNDOFF  # noqa: F40
 from gfobench.problems.problem import GraspProblem
 
 CONE_RTOL = 1e-7  # boundary solvers: lambda_min(Q(x)) >= -CONE_RTOL max |diag Q(x)|
+STRICT_RTOL = 1e-12  # strict claims: lambda_min(Q(x)) > STRICT_RTOL max |diag Q(x)|
 GAP_RTOL = 1e-6  # max-det claims: the gap bound <= GAP_RTOL max(1, |phi|) + tol
 
 
@@ -133,8 +134,9 @@ def refuted_by(lam: float, bal: float, strict: bool, force_scale: float) -> str 
     Q(x), max |diag Q(x)| (= max_i mu_i |x_n,i|, FPC: |x_n,i|)."""
     if not bal <= BALANCE_RTOL:
         return f"relative balance residual {bal:.1e} > {BALANCE_RTOL:g}"
-    if strict and not lam > 0:
-        return f"not strictly inside the cones (lambda_min(Q(x)) = {lam:.2e})"
+    if strict and not lam > STRICT_RTOL * force_scale:
+        return (f"not strictly inside the cones (lambda_min(Q(x)) = {lam:.2e}, "
+                f"{STRICT_RTOL:g} max |diag Q(x)| needed)")
     if not strict and not lam >= -CONE_RTOL * max(force_scale, math.ulp(1.0)):
         return f"outside the cones (lambda_min(Q(x)) = {lam:.2e})"
     return None
