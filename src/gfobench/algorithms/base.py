@@ -316,16 +316,15 @@ class Solver(ABC):
                                 iterations=out.iterations, setup_s=t1 - t0, solve_s=t2 - t1)
         status, message = Status(out.status), out.message
         values = evaluate(problem, x) if x is not None else None  # phi, lambda_min, balance
-        if values is not None and status in (Status.OPTIMAL, Status.FEASIBLE):
-            assert x is not None
-            why = refuted(problem, x, self.strict, values,  # the claim, in the problem's scale
+        why = None  # the claim, checked in the problem's scale
+        if x is not None and values is not None and status in (Status.OPTIMAL, Status.FEASIBLE):
+            why = refuted(problem, x, self.strict, values,
                           maxdet=self.maxdet and status == Status.OPTIMAL, tol=tol)
-            if why is not None:
-                status, message = Status.FAILED, f"claimed {status}, but {why}; {message}"
-        if status == Status.INFEASIBLE and out.certificate is not None and not (
+        elif status == Status.INFEASIBLE and out.certificate is not None and not (
                 check_certificate(problem, out.certificate)):
-            status, message = Status.FAILED, ("claimed infeasible, but its certificate w fails "
-                                              f"the check (gfobench.certificate); {message}")
+            why = "its certificate w fails the check (gfobench.certificate)"
+        if why is not None:
+            status, message = Status.FAILED, f"claimed {status}, but {why}; {message}"
         history = [
             HistoryEntry(problem.objective(xk), el, problem.min_eig(xk)) for el, xk in out.iterates
         ]
@@ -359,4 +358,3 @@ class Solver(ABC):
             out.own_objective = {"phi": out.own_objective + u.phi_shift(n),
                                  "force": out.own_objective * u.F,
                                  "invariant": out.own_objective}[self.own_units]
-
