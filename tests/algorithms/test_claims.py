@@ -18,18 +18,20 @@ from gfobench.reference import reference_optimum
 
 
 class Liar(Solver):
-    """Claims whatever x it is told is optimal."""
+    """Claims whatever it is told: x optimal, or (certificate=w) infeasible with w."""
 
     name = "liar"
     description = "test double"
     stopping = "none"
-    scales_itself = True  # its x is in the problem's own units
+    scales_itself = True  # its x and w are in the problem's own units
 
-    def __init__(self, x, **options):
+    def __init__(self, x, certificate=None, **options):
         super().__init__(**options)
-        self.x = x
+        self.x, self.w = x, certificate
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline):
+        if self.w is not None:
+            return RunOutput(Status.INFEASIBLE, None, message="trust me", certificate=self.w)
         return RunOutput(Status.OPTIMAL, self.x, message="trust me")
 
 
@@ -89,25 +91,9 @@ def test_scale_invariance_of_the_max_det_forces_for_a_unit_change():
         np.testing.assert_allclose(r.x, w * d * base.x, rtol=1e-6, atol=1e-9 * w)
 
 
-class CertificateLiar(Solver):
-    """Claims infeasible with whatever certificate it is told."""
-
-    name = "certificate-liar"
-    description = "test double"
-    stopping = "none"
-    scales_itself = True  # its certificate is in the problem's own units
-
-    def __init__(self, w, **options):
-        super().__init__(**options)
-        self.w = w
-
-    def run(self, problem, offline, *, start, tol, max_iter, deadline):
-        return RunOutput(Status.INFEASIBLE, None, message="trust me", certificate=self.w)
-
-
 def test_an_infeasible_claim_with_a_false_certificate_is_failed():
     p = experiment()  # feasible: no certificate can exist
-    r = CertificateLiar(-p.wrench / np.linalg.norm(p.wrench)).solve(p)
+    r = Liar(None, certificate=-p.wrench / np.linalg.norm(p.wrench)).solve(p)
     assert r.status == "failed" and "certificate" in r.message and "trust me" in r.message
 
 
@@ -117,7 +103,7 @@ def test_a_true_certificate_passes_the_harness():
     p = generate("infeasible", 1, seed=3)[0]
     w = gfobench.solve(p, algorithm="maxdet-kkt").certificate
     assert w is not None
-    assert CertificateLiar(w).solve(p).status == "infeasible"
+    assert Liar(None, certificate=w).solve(p).status == "infeasible"
 
 
 def test_balance_floor_is_the_round_off_of_g_x():

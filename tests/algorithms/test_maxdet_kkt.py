@@ -19,6 +19,7 @@ from gfobench.problems.problem import GraspProblem
 from gfobench.reference import reference_optimum
 from gfobench.verify import verify
 from oracles.numpy_nullspace import logdet_derivs
+from oracles.units import rescaled
 
 TOL = 1e-9
 
@@ -166,21 +167,6 @@ def test_wrench_outside_range_of_g_is_certified_by_null_g_transpose(solver):
 
 
 # -- units -------------------------------------------------------------------------------
-def rescaled(p: GraspProblem, s: float, w: float) -> GraspProblem:
-    """p with lengths times s and forces times w; e0 (unit 1/force) converted with them."""
-    cs = tuple(Contact.create(c.position * s, c.normal, c.model.value,
-                              c.mu if c.mu else None,
-                              None if c.mu_torsion is None else c.mu_torsion * s, c.tangent)
-               for c in p.contacts)
-    e0 = p.weights / w
-    tau = np.array([o + 3 for o, m in zip(p.lmi.offsets, p.models, strict=True)
-                    if m.size == 4], dtype=int)
-    e0[tau] /= s
-    f = p.wrench * w
-    f[3:] *= s
-    return GraspProblem(cs, f, e0, p.name)
-
-
 def unit_problems():
     sfce = next(p for p in generate("random", 10, seed=6) if any(m.size == 4 for m in p.models))
     return [example1(), sfce, generate("singular", 1, seed=6)[0]]

@@ -15,11 +15,11 @@ import pytest
 import gfobench
 from gfobench.algorithms.claims import relative_balance
 from gfobench.certificate import check_certificate
-from gfobench.problems.contact import Contact
 from gfobench.problems.generators import generate
 from gfobench.problems.paper import example1
 from gfobench.problems.problem import GraspProblem
 from gfobench.problems.scaled import nondimensional, power_of_two
+from oracles.units import rescaled
 
 SCALES = [(s, w) for s in (1e-3, 0.1, 1.0, 1e2) for w in (1e-9, 1e-3, 1.0, 1e6)]
 CORNERS = [(s, w) for s in (1e-3, 1e2) for w in (1e-9, 1e6)]
@@ -27,19 +27,6 @@ SLOW = ("cvxpy-scs", "bhm-paper", "bhm-liqin-paper")  # ~0.1 s a solve: the corn
 PHI_TOL = 1e-6  # |phi' - (phi - n log w)|: two solves each within tol (<= 1e-9) of phi*
 X_RTOL = 1e-4  # |x' - w x| / (w max |x|): sqrt(2 tol) ~ 5e-5 in the Hessian norm
 OWN_RTOL = 1e-6  # own objectives (nondimensional) of the baselines
-
-
-def rescaled(p: GraspProblem, s: float, w: float) -> GraspProblem:
-    """p with lengths times s and forces times w; e0 (unit 1/force) converted with them."""
-    cs = tuple(Contact.create(c.position * s, c.normal, c.model.value,
-                              c.mu if c.mu else None,
-                              None if c.mu_torsion is None else c.mu_torsion * s, c.tangent)
-               for c in p.contacts)
-    e0 = p.weights / w
-    e0[p.torsion_index] /= s
-    f = p.wrench * w
-    f[3:] *= s
-    return GraspProblem(cs, f, e0, p.name)
 
 
 def scaled_x(p: GraspProblem, x: np.ndarray, s: float, w: float) -> np.ndarray:
