@@ -36,12 +36,13 @@ def test_maxdet_kkt_warm(benchmark):
     assert r.status == "optimal"
 
 
+@pytest.mark.parametrize("algorithm", ["maxdet-kkt", "htl"])  # the compiled / generic path
 @pytest.mark.parametrize("fingers", [3, 6])
-def test_controller_step(benchmark, fingers):
+def test_controller_step(benchmark, fingers, algorithm):
     traj = trajectory() if fingers == 3 else Trajectory(start=SIX, mass=1.2)
     models = ["PCWF"] * 3 if fingers == 3 else ["SFCE", "PCWF"] * 3
     mu_t = None if fingers == 3 else [0.01, None] * 3
-    hand = GraspController(models, 0.5, mu_torsion=mu_t, tol=TOL)
+    hand = GraspController(models, 0.5, mu_torsion=mu_t, tol=TOL, algorithm=algorithm)
     arrays = [traj.contact_arrays(s) for s in range(len(traj))]
     wrench = traj.wrench
     hand.step(*arrays[0][:2], wrench, arrays[0][2])
@@ -51,8 +52,9 @@ def test_controller_step(benchmark, fingers):
         P, N, T = arrays[next(it)]
         return hand.step(P, N, wrench, T)
 
-    out = benchmark.pedantic(step, rounds=2000, iterations=1, warmup_rounds=5)
-    benchmark.extra_info.update(status=str(out.status), fingers=fingers)
+    rounds = 2000 if algorithm == "maxdet-kkt" else 300
+    out = benchmark.pedantic(step, rounds=rounds, iterations=1, warmup_rounds=5)
+    benchmark.extra_info.update(status=str(out.status), fingers=fingers, algorithm=algorithm)
     assert out.status == "optimal"
 
 

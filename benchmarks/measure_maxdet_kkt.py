@@ -20,8 +20,9 @@ from threadpoolctl import threadpool_limits
 
 import gfobench
 from gfobench import algorithms
-from gfobench.algorithms.maxdet_kkt import MaxDetKKT, flatten
+from gfobench.algorithms.maxdet_kkt import MaxDetKKT
 from gfobench.kernels import kkt, units
+from gfobench.problems.flat import flatten
 from gfobench.problems.generators import generate
 
 

@@ -22,6 +22,7 @@ from gfobench.problems.contact import Contact
 from gfobench.problems.generators import generate
 from gfobench.problems.paper import example1, experiment
 from gfobench.problems.problem import GraspProblem
+from gfobench.problems.scaled import nondimensional
 from gfobench.reference import reference_optimum, tr_inv_reference
 
 VARIANTS = ["bhm", "bhm-liqin"]
@@ -140,7 +141,10 @@ def test_example1_reaches_the_papers_maxdet_optimum(algorithm):
     ref = reference_optimum(p)
     assert abs(r.objective - ref.phi) <= 1e-6 * abs(ref.phi)
     assert _rel(r.x, ref.x) <= 1e-5
-    np.testing.assert_allclose(r.y, p.V.T @ (r.x - p.x0))
+    if nondimensional(p)[1].identity:  # solved in its own units: y in the problem's V
+        np.testing.assert_allclose(r.y, p.V.T @ (r.x - p.x0))
+    else:  # solved on the twin: its y is not the problem's
+        assert r.y is None
     assert len(r.history) == r.iterations + 1
 
 

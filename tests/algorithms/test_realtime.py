@@ -8,6 +8,8 @@ import pytest
 
 import gfobench
 from gfobench import GraspController, InvalidProblem, solve_batch
+from gfobench.kernels import grasp as kgrasp
+from gfobench.problems.fuzz import fuzz_grasps
 from gfobench.problems.generators import generate
 from gfobench.problems.trajectory import Trajectory, trajectory
 
@@ -70,6 +72,41 @@ def test_controller_with_another_algorithm_uses_the_generic_path():
     np.testing.assert_allclose(out.forces, fast.forces, rtol=1e-5, atol=1e-6)
 
 
+@pytest.mark.parametrize("with_tangents", [True, False])
+def test_the_generic_path_solves_the_validated_problem_of_each_step(with_tangents):
+    """The generic path builds each step's problem from the kernel's grasp data
+    (GraspProblem.moved); it must be the problem a file or GraspController.problem gives:
+    the same G and frames, the same forces from a cold solve, SFCE and FPC contacts too."""
+    rng = np.random.default_rng(3)
+    models, mu_t = ["PCWF", "SFCE", "FPC", "PCWF"], [None, 0.01, None, None]
+    hand = GraspController(models, [0.5, 0.8, 0.0, 0.3], mu_t, algorithm="liu-li")
+    solver = gfobench.algorithms.get("liu-li")
+    solved = 0
+    for _ in range(8):
+        P = rng.normal(size=(4, 3)) * 0.05
+        N = -P / np.linalg.norm(P, axis=1)[:, None]  # inward, towards the center
+        T = rng.normal(size=(4, 3)) if with_tangents else None
+        f = np.array([0.0, 0.0, 2.0, 0.0, 0.0, 0.0])
+        hand.reset()
+        out = hand.step(P, N, f, T)
+        p = hand.problem(P, N, f, T)  # validated as a problem file is
+        G, frames, bad = np.empty((6, p.n)), np.empty((4, 3, 3)), np.zeros(1, np.int64)
+        code = kgrasp.grasp_map(P, N, np.full((4, 3), np.nan) if T is None else T,
+                                hand._model, hand._off, G, frames, bad)
+        assert code == kgrasp.OK  # the same grasp data to round-off
+        np.testing.assert_allclose(G, p.G, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(frames, p.frames, rtol=0, atol=1e-13)
+        moved = hand._like.moved(P.copy(), frames, G, f, T is not None)
+        assert moved.model_key == p.model_key and np.array_equal(moved.weights, p.weights)
+        ref = solver.solve(p, tol=hand.tol)  # the controller's tolerance
+        assert out.status == ref.status, (out.message, ref.message)
+        if ref.status == "optimal":
+            solved += 1
+            np.testing.assert_allclose(out.x, ref.x, rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(out.forces, p.forces_world(ref.x), rtol=1e-9, atol=1e-9)
+    assert solved >= 2
+
+
 def test_solve_batch_equals_one_solve_per_grasp():
     ps = generate("random", 25, 5) + generate("singular", 5, 5) + generate("infeasible", 5, 5)
     b = solve_batch(ps)
@@ -104,22 +141,31 @@ def test_solve_batch_from_stacked_arrays_and_on_every_core():
 
 
 # -- the harness's claim check on the compiled paths ------------------------------------------
-def test_compiled_claim_check_measures_what_the_harness_measures():
-    """kernels.claims.check_arrays (controller, batch) = algorithms.claims.evaluate."""
-    from gfobench.algorithms.claims import evaluate
-    from gfobench.algorithms.maxdet_kkt import flatten
-    from gfobench.kernels.claims import check_arrays
+def test_the_claim_measure_is_what_numpy_measures():
+    """kernels.claims.measure (harness, controller, batch) against dense numpy: phi,
+    lambda_min of the full Q(x), the relative balance and max |diag Q(x)|."""
+    from gfobench.algorithms.claims import FLOOR_W, measures
 
     rng = np.random.default_rng(5)
-    for p in generate("random", 12, seed=9):
-        fl = flatten(p)
-        for x in (rng.normal(size=p.n), np.abs(rng.normal(size=p.n)) * 3.0):
-            out = np.empty(2)
-            check_arrays(p.G, p.wrench, p.positions, fl.model, fl.mu, fl.c, fl.off, fl.tau,
-                         x, out)
-            _, lam, bal = evaluate(p, x)
-            assert out[0] == pytest.approx(lam, rel=1e-12, abs=1e-14)
-            assert out[1] == pytest.approx(bal, rel=1e-12)
+    fuzzed = [p for _, p in fuzz_grasps(33, seed=4)]  # all models, 1 mm to 10 m
+    assert any(m.value == "SFCE" for p in fuzzed for m in p.models)
+    for p in [*generate("random", 12, seed=9), *fuzzed]:
+        L = float(np.max(np.linalg.norm(p.positions, axis=1)))
+        rows = np.array([1, 1, 1, 1 / L, 1 / L, 1 / L])
+        cols = np.ones(p.n)
+        cols[p.torsion_index] = L
+        for x in (rng.normal(size=p.n), np.abs(rng.normal(size=p.n)) * 3.0, p.x0):
+            phi, lam, bal, scale = measures(p, x)
+            Q = p.lmi.full(x)
+            eig = np.linalg.eigvalsh(Q)
+            assert lam == pytest.approx(eig[0], rel=1e-10, abs=1e-12)
+            assert scale == pytest.approx(np.abs(np.diag(Q)).max(), rel=1e-12)
+            want_phi = p.weights @ x - np.log(eig).sum() if eig[0] > 0 else np.inf
+            assert phi == pytest.approx(want_phi, rel=1e-10)
+            r = np.linalg.norm(rows * (p.G @ x - p.wrench))
+            s = (np.linalg.norm(rows * p.wrench) + FLOOR_W
+                 * np.linalg.norm(rows[:, None] * p.G * cols) * np.linalg.norm(x / cols))
+            assert bal == pytest.approx(r / s if s > 0 else 0.0, rel=1e-10)  # 0/0: x = f_o = 0
 
 
 def test_controller_fast_path_downgrades_a_refuted_claim(monkeypatch):
@@ -143,11 +189,23 @@ def test_controller_fast_path_downgrades_a_refuted_claim(monkeypatch):
     assert lam > 0 and bal < 1e-10  # the measured values of a right answer reach the check
 
 
+def test_batch_and_harness_judge_claims_alike():
+    from gfobench.algorithms.claims import refuted_by, strict_claims_hold
+
+    lam = np.array([1.0, 1e-13, 2e-12, 1.0, -1.0, 0.0])
+    bal = np.array([0.0, 0.0, 0.0, 2e-7, 0.0, 0.0])
+    scale = np.array([1.0, 1.0, 1.0, 1.0, 1.0, 0.0])
+    want = [refuted_by(a, b, True, c) is None for a, b, c in zip(lam, bal, scale, strict=True)]
+    assert strict_claims_hold(lam, bal, scale).tolist() == want == [True, False, True, False,
+                                                                   False, False]
+
+
 def test_batch_downgrades_a_refuted_claim(monkeypatch):
     import gfobench.realtime.batch as bt
 
     problems = generate("random", 4, seed=2, fingers=(3,))
     assert set(solve_batch(problems).status) == {"optimal"}
-    monkeypatch.setattr(bt, "strict_claims_hold", lambda lam, bal: np.zeros(lam.shape, bool))
+    monkeypatch.setattr(bt, "strict_claims_hold",
+                        lambda lam, bal, scale: np.zeros(lam.shape, bool))
     out = solve_batch(problems)
     assert set(out.status) == {"failed"} and np.isnan(out.x).all()

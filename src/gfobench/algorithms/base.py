@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from gfobench.algorithms.claims import evaluate, refuted
+from gfobench.algorithms.claims import measures, refuted
 from gfobench.certificate import check_certificate
 from gfobench.errors import InvalidOption
 from gfobench.problems.problem import GraspProblem
@@ -131,7 +131,8 @@ class SolveResult:
     ``history``: per-iterate phi and lambda_min (solvers built with ``record=True``);
     ``certificate``: for ``infeasible`` from a certifying solver, a wrench-space w with
     G^T w in the dual cones and w . f_o < 0; ``y``: null-space coordinates, x = x0 + V y
-    (from the solvers that work in y).
+    (from the solvers that work in y, for a problem solved in its own units; None after
+    the nondimensional twin: ``problem.V.T @ (x - problem.x0)``).
 
     The result also carries what its solver claims about it, so that ``gfobench.verify``
     judges it by those claims: ``maxdet`` (x minimizes phi), ``strict`` (x strictly inside
@@ -315,7 +316,7 @@ class Solver(ABC):
             return self._result(Status.FAILED, None, tol, message="non-finite or misshapen x",
                                 iterations=out.iterations, setup_s=t1 - t0, solve_s=t2 - t1)
         status, message = Status(out.status), out.message
-        values = evaluate(problem, x) if x is not None else None  # phi, lambda_min, balance
+        values = measures(problem, x) if x is not None else None  # phi, lambda_min, ...
         why = None  # the claim, checked in the problem's scale
         if x is not None and values is not None and status in (Status.OPTIMAL, Status.FEASIBLE):
             why = refuted(problem, x, self.strict, values,
@@ -343,14 +344,12 @@ class Solver(ABC):
 
     def _back(self, out: RunOutput, u: Units, problem: GraspProblem) -> None:
         """``out`` from the twin's units into the problem's (in place); y (the twin's
-        null-space coordinates) becomes V^T (x - x0) in the problem's own V."""
+        null-space coordinates) is dropped: the problem's own V is not computed for it
+        (``problem.V.T @ (x - problem.x0)`` gives it)."""
         n = problem.n
         if out.x is not None and np.shape(out.x) == u.d.shape:
             out.x = np.asarray(out.x, float) * u.d
-            if out.y is not None:
-                out.y = problem.V.T @ (out.x - problem.x0)
-        else:
-            out.y = None
+        out.y = None
         out.iterates = [(el, xk * u.d) for el, xk in out.iterates]
         if out.certificate is not None:
             out.certificate = u.certificate_back(out.certificate)

@@ -10,13 +10,12 @@ on the units, and phi shifts by -n log w when forces are scaled by w (e0 by 1 / 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
 from gfobench.algorithms.base import Option, RunOutput, Solver, Status, WarmStart
-from gfobench.kernels import cones, kkt, units
+from gfobench.kernels import kkt, units
+from gfobench.problems.flat import Flat, flatten
 from gfobench.problems.problem import GraspProblem
 
 KKT_MESSAGES = {
@@ -33,38 +32,6 @@ KKT_MESSAGES = {
 KKT_STATUS = {kkt.OPTIMAL: "optimal", kkt.INFEASIBLE_RANGE: "infeasible",
            kkt.INFEASIBLE_CONE: "infeasible", kkt.MAX_ITER: "max_iter", kkt.STALLED: "failed",
            kkt.NOT_PD: "failed", kkt.E0_OUTSIDE: "failed"}
-
-
-@dataclass(frozen=True, eq=False)
-class Flat:
-    """The contact models as kernel arrays (off-line: depends only on problem.model_key)."""
-
-    model: np.ndarray  # (k,) int64 codes, cones.FPC / PCWF / SFCE
-    mu: np.ndarray  # (k,)
-    c: np.ndarray  # (k,) mu / mu_t for SFCE, else 0
-    off: np.ndarray  # (k + 1,) int64 offsets of x_i
-    tau: np.ndarray  # indices of the x_tau components
-
-
-@lru_cache(maxsize=256)
-def _flatten(model_key: tuple) -> Flat:
-    models, mu_k, mut_k = model_key
-    model = np.array([cones.MODEL_CODE[m.value] for m in models], dtype=np.int64)
-    mu = np.array(mu_k, dtype=float)
-    c = np.zeros(len(models))
-    sfce = np.flatnonzero(model == cones.SFCE)
-    c[sfce] = mu[sfce] / np.array([mut_k[i] for i in sfce], dtype=float)
-    off = np.zeros(len(models) + 1, dtype=np.int64)
-    off[1:] = np.cumsum([m.size for m in models])
-    tau = off[sfce] + 3
-    for arr in (model, mu, c, off, tau):
-        arr.setflags(write=False)
-    return Flat(model, mu, c, off, tau)
-
-
-def flatten(problem: GraspProblem) -> Flat:
-    """The kernel arrays of the problem's contact models (shared by equal model lists)."""
-    return _flatten(problem.model_key)
 
 
 _NO_RECORD = np.empty((0, 0))

@@ -1,5 +1,6 @@
-"""The harness's per-solve numbers, compiled: phi(x), lambda_min(Q(x)) and the relative,
-length-normalized balance residual in one call (algorithms.claims explains the measures)."""
+"""The harness's per-solve numbers, compiled: phi(x), lambda_min(Q(x)), the relative,
+length-normalized balance residual and the scale of Q(x) in one call, and the parts of
+the Newton decrement (algorithms.claims explains the measures)."""
 
 from __future__ import annotations
 
@@ -18,49 +19,27 @@ FLOOR_W = ROUNDOFF / BALANCE_RTOL
 
 
 @njit(cache=True)
-def evaluate(blk, par, e0, G, f, rows, cols, x, out):
-    """out = (phi(x), lambda_min(Q(x)), relative balance); phi inf outside the open cone."""
-    n = x.shape[0]
-    phi, lam = 0.0, np.inf
-    v = np.empty(4)
-    for q in range(n):
-        phi += e0[q] * x[q]
-    for i in range(blk.shape[0]):
-        model, o, s = blk[i, 0], blk[i, 1], blk[i, 2]
-        xi = x[o:o + s]
-        ld = cones.logdet(model, par[i, 0], par[i, 1], xi)
-        phi = np.inf if ld == -np.inf else phi - ld
-        lam = min(lam, cones.min_eig(model, par[i, 0], par[i, 1], xi, v))
-    r2, f2, g2, x2 = 0.0, 0.0, 0.0, 0.0
-    for j in range(6):
-        s = -f[j]
-        for q in range(n):
-            s += G[j, q] * x[q]
-            g = G[j, q] * rows[j] * cols[q]
-            g2 += g * g
-        r2 += (rows[j] * s) ** 2
-        f2 += (rows[j] * f[j]) ** 2
-    for q in range(n):
-        x2 += (x[q] / cols[q]) ** 2
-    scale = math.sqrt(f2) + FLOOR_W * math.sqrt(g2) * math.sqrt(x2)
-    out[0], out[1] = phi, lam
-    out[2] = math.sqrt(r2) / scale if scale > 0.0 else 0.0
-
-
-@njit(cache=True)
-def check_arrays(G, f, P, model, mu, c, off, tau, x, out):
-    """out = (lambda_min(Q(x)), relative balance) from the contact-model arrays of the
-    compiled paths (controller, batch): the measures of ``evaluate``, L = max |p_i|."""
+def measure(G, f, P, e0, model, mu, c, off, x, out):
+    """out = (phi(x), lambda_min(Q(x)), relative balance, max |diag Q(x)|) from the
+    contact-model arrays (``maxdet_kkt.Flat``), L = max |p_i|: the one measure of the
+    harness (``algorithms.claims``), the controller and the batch.  phi is inf outside the
+    open cone; max |diag Q(x)| = max_i |a_i| (a_i = mu_i x_n,i, FPC: x_n,i)."""
     n, k = x.shape[0], model.shape[0]
     L = 0.0
     for i in range(k):
         L = max(L, math.sqrt(P[i, 0] ** 2 + P[i, 1] ** 2 + P[i, 2] ** 2))
     if not L > 0.0:
         L = 1.0
-    lam = np.inf
+    phi, lam, qs = 0.0, np.inf, 0.0
     v = np.empty(4)
+    for q in range(n):
+        phi += e0[q] * x[q]
     for i in range(k):
-        lam = min(lam, cones.min_eig(model[i], mu[i], c[i], x[off[i]:off[i + 1]], v))
+        xi = x[off[i]:off[i + 1]]
+        ld = cones.logdet(model[i], mu[i], c[i], xi)
+        phi = np.inf if ld == -np.inf else phi - ld
+        lam = min(lam, cones.min_eig(model[i], mu[i], c[i], xi, v))
+        qs = max(qs, abs(xi[0]) if model[i] == cones.FPC else mu[i] * abs(xi[2]))
     r2, f2, g2, x2 = 0.0, 0.0, 0.0, 0.0
     for j in range(6):
         rj = 1.0 if j < 3 else 1.0 / L
@@ -69,18 +48,16 @@ def check_arrays(G, f, P, model, mu, c, off, tau, x, out):
             s += G[j, q] * x[q]
         r2 += (rj * s) ** 2
         f2 += (rj * f[j]) ** 2
-    for q in range(n):
-        cq = 1.0
-        for t in tau:
-            if t == q:
-                cq = L
-        x2 += (x[q] / cq) ** 2
-        for j in range(6):
-            g = G[j, q] * (1.0 if j < 3 else 1.0 / L) * cq
-            g2 += g * g
+    for i in range(k):
+        for q in range(off[i], off[i + 1]):
+            cq = L if model[i] == cones.SFCE and q == off[i] + 3 else 1.0  # x_tau = L force
+            x2 += (x[q] / cq) ** 2
+            for j in range(6):
+                g = G[j, q] * (1.0 if j < 3 else 1.0 / L) * cq
+                g2 += g * g
     scale = math.sqrt(f2) + FLOOR_W * math.sqrt(g2) * math.sqrt(x2)
-    out[0] = lam
-    out[1] = math.sqrt(r2) / scale if scale > 0.0 else 0.0
+    out[0], out[1], out[3] = phi, lam, qs
+    out[2] = math.sqrt(r2) / scale if scale > 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -126,3 +103,42 @@ def decrement_terms(G, rows, e0, model, mu, c, off, x, nu, S, u):
                     t += RG[l, q] * Z[q]
                 S[l, j] += t
     return rHr
+
+
+@njit(cache=True)
+def gap_bound(G, rows, f, e0, model, mu, c, off, x, rank_rtol, refinements):
+    """``algorithms.claims.gap_bound`` compiled: the Newton decrement lambda of phi on
+    {G x = G x} from multipliers nu refined ``refinements`` times on range(R G) (no cut-off
+    of S's small eigenvalues: S is as ill-conditioned as H^-1 near the cones' edge), then
+    -lambda - log(1 - lambda) + |nu . R (G x - f_o)|; inf outside the cones or lambda >= 1
+    (a singular S on range(R G) raises np.linalg.LinAlgError)."""
+    n = x.shape[0]
+    RG = np.empty((6, n))
+    for j in range(6):
+        for q in range(n):
+            RG[j, q] = rows[j] * G[j, q]
+    U, sv, _ = np.linalg.svd(RG)
+    r = 0
+    for j in range(sv.shape[0]):
+        if sv[j] > rank_rtol * max(sv[0], 1e-300):
+            r += 1
+    U = np.ascontiguousarray(U[:, :r])
+    S, u, nu = np.empty((6, 6)), np.empty(6), np.zeros(6)
+    lam2 = decrement_terms(G, rows, e0, model, mu, c, off, x, nu, S, u)
+    if not math.isfinite(lam2):
+        return np.inf
+    Sr = U.T @ S @ U  # S does not depend on nu
+    for _ in range(refinements):
+        if r > 0:  # a singular Sr raises LinAlgError
+            nu += U @ np.linalg.solve(Sr, U.T @ u)
+        lam2 = decrement_terms(G, rows, e0, model, mu, c, off, x, nu, S, u)
+    lam = math.sqrt(max(lam2, 0.0))
+    if not lam < 1.0:
+        return np.inf
+    moved = 0.0
+    for j in range(6):
+        s = -f[j]
+        for q in range(n):
+            s += G[j, q] * x[q]
+        moved += nu[j] * rows[j] * s
+    return -lam - math.log1p(-lam) + abs(moved)

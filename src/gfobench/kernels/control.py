@@ -8,7 +8,7 @@ import numpy as np
 from numba import njit, prange
 
 from gfobench.kernels import cones, kkt, units
-from gfobench.kernels.claims import check_arrays
+from gfobench.kernels.claims import measure
 from gfobench.kernels.grasp import OK, grasp_map
 
 
@@ -60,7 +60,7 @@ def _one(b, P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ,
     INFO[b, :] = info
     W[b, :] = w
     OBJ[b] = phi(e0, model, mu, c, off, X[b])
-    check_arrays(G, F[b], P[b], model, mu, c, off, tau, X[b], CHK[b])
+    measure(G, F[b], P[b], e0, model, mu, c, off, X[b], CHK[b])
 
 
 @njit(cache=True)

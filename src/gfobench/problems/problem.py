@@ -135,6 +135,37 @@ class GraspProblem:
             d["e0"] = self.e0.tolist()
         return d
 
+    #: derived data that depends only on the contact models and e0 (``moved``)
+    _MODEL_DATA = ("models", "mu", "mu_t", "model_key", "lmi", "normal_index",
+                   "torsion_index", "weights")
+
+    def moved(self, positions: np.ndarray, frames: np.ndarray, G: np.ndarray,
+              wrench: object, tangents: bool = False) -> GraspProblem:
+        """This hand in a new configuration from grasp data the caller computed and
+        validated (``kernels.grasp.grasp_map``: positions (k, 3), frames R_i (k, 3, 3), G;
+        ``tangents``: the frames were built from given tangents): the same contact
+        models, friction and e0, no per-contact validation; the wrench is checked.  For
+        control loops (``GraspController``)."""
+        contacts = []
+        for i, c in enumerate(self.contacts):
+            t = Contact.__new__(Contact)
+            fields = {"position": positions[i], "normal": frames[i, :, 2], "model": c.model,
+                      "mu": c.mu, "mu_torsion": c.mu_torsion,
+                      "tangent": frames[i, :, 0] if tangents else None}
+            for name, value in fields.items():
+                object.__setattr__(t, name, value)
+            contacts.append(t)
+        p = type(self).__new__(type(self))
+        for name, value in {"contacts": tuple(contacts), "e0": self.e0, "name": self.name,
+                            "wrench": _numbers(wrench, 6, "wrench")}.items():
+            object.__setattr__(p, name, value)
+        derived = p.__dict__
+        for name in self._MODEL_DATA:
+            if name in self.__dict__:
+                derived[name] = self.__dict__[name]
+        derived["positions"], derived["frames"], derived["G"] = positions, frames, G
+        return p
+
     # -- derived grasp data (computed once) -------------------------------------------
     @cached_property
     def models(self) -> tuple[ContactModel, ...]:

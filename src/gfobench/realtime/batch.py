@@ -17,11 +17,12 @@ import numpy as np
 from gfobench import algorithms
 from gfobench.algorithms.base import Status
 from gfobench.algorithms.claims import strict_claims_hold
-from gfobench.algorithms.maxdet_kkt import KKT_STATUS, flatten
+from gfobench.algorithms.maxdet_kkt import KKT_STATUS
 from gfobench.errors import InvalidProblem
 from gfobench.kernels import kkt
 from gfobench.kernels.control import solve_many, solve_many_parallel
 from gfobench.kernels.grasp import OK
+from gfobench.problems.flat import flatten
 from gfobench.problems.problem import GraspProblem
 
 _STATUS_OF = {code: Status(s) for code, s in KKT_STATUS.items()}
@@ -56,13 +57,14 @@ def _kkt_arrays(P, N, T, F, e0, fl, tol, max_iter, parallel):
     B, n = P.shape[0], e0.shape[0]
     X, INFO = np.zeros((B, n)), np.zeros((B, kkt.INFO_SIZE))
     OBJ, W, BAD = np.empty(B), np.zeros((B, 6)), np.zeros((B, 2), np.int64)
-    CHK = np.zeros((B, 2))  # lambda_min(Q(x)), relative balance: the harness's check
+    CHK = np.zeros((B, 4))  # phi, lambda_min(Q(x)), relative balance, max |diag Q(x)|
     run = solve_many_parallel if parallel else solve_many
     run(P, N, T, F, e0, fl.model, fl.mu, fl.c, fl.off, fl.tau, X, float(tol), int(max_iter),
         INFO, OBJ, W, BAD, CHK)
     status = np.array([_STATUS_OF[int(c)].value if BAD[b, 0] == OK else "failed"
                        for b, c in enumerate(INFO[:, kkt.I_STATUS])], dtype=object)
-    status[(status == "optimal") & ~strict_claims_hold(CHK[:, 0], CHK[:, 1])] = "failed"
+    held = strict_claims_hold(CHK[:, 1], CHK[:, 2], CHK[:, 3])
+    status[(status == "optimal") & ~held] = "failed"
     X[status != "optimal"] = np.nan
     OBJ[status != "optimal"] = np.inf
     return X, status, INFO[:, kkt.I_ITER].astype(np.int64), OBJ

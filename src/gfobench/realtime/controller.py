@@ -92,6 +92,7 @@ class GraspController:
         self._no_tangents = np.full((k, 3), np.nan)
         self.normal_index = self._off[:-1] + np.array([m.normal_slot for m in self.models])
         self.x_prev: np.ndarray | None = None
+        self._like: GraspProblem | None = None  # the generic path's template problem
         # the compiled path (maxdet-kkt): every array of a step allocated once, here
         self.fast = isinstance(self.solver, MaxDetKKT) and not self.solver.options["record"]
         self._mu = np.array([c.mu for c in self._template])
@@ -108,7 +109,7 @@ class GraspController:
         self._rec = np.empty((0, self.n))
         self._nu, self._w = np.empty(6), np.empty(6)
         self._info = np.zeros(kkt.INFO_SIZE)
-        self._chk = np.empty(2)  # lambda_min(Q(x)), relative balance: the harness's check
+        self._chk = np.empty(4)  # the harness's measures (kernels.claims.measure)
         self._default_tol = self.solver.default_tol if tol is None else float(tol)
         self._default_iter = self.solver.default_max_iter if max_iter is None else max_iter
 
@@ -152,9 +153,9 @@ class GraspController:
                                              res=self._info[kkt.I_RES],
                                              rank=int(self._info[kkt.I_RANK]))
         if status == Status.OPTIMAL:  # the harness's check of the claim, compiled
-            kclaims.check_arrays(self._G, f, P, self._model, self._mu, self._c, self._off,
-                                 self._tau, x, self._chk)
-            why = refuted_by(self._chk[0], self._chk[1], True, 0.0)
+            kclaims.measure(self._G, f, P, self._e0, self._model, self._mu, self._c,
+                            self._off, x, self._chk)
+            why = refuted_by(self._chk[1], self._chk[2], True, self._chk[3])
             if why is not None:
                 status, message = Status.FAILED, f"claimed optimal, but {why}; {message}"
         t1 = time.perf_counter()
@@ -195,7 +196,10 @@ class GraspController:
         code = kgrasp.grasp_map(P, N, T, self._model, self._off, G, frames, bad)
         if code != kgrasp.OK:
             raise InvalidProblem(f"contact {int(bad[0])}: {_FIELD[code]}")
-        problem = self.problem(P, N, wrench, None if T is self._no_tangents else T)
+        if self._like is None:  # the first step: validated as a problem file is
+            self._like = self.problem(P, N, wrench, None if T is self._no_tangents else T)
+            self._like.prepare()
+        problem = self._like.moved(P.copy(), frames, G, wrench, T is not self._no_tangents)
         res = self.solver.solve(problem, start=self.x_prev, tol=self.tol,
                                 max_iter=self.max_iter, time_limit=self.time_limit)
         if res.x is not None:

@@ -1,0 +1,47 @@
+"""The contact models as flat kernel arrays (model codes, mu, mu / mu_t, offsets, the x_tau
+indices): what the compiled paths and the harness's measure take instead of Contacts."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from gfobench.kernels import cones
+
+if TYPE_CHECKING:
+    from gfobench.problems.problem import GraspProblem
+
+
+@dataclass(frozen=True, eq=False)
+class Flat:
+    """The contact models as kernel arrays (off-line: depends only on problem.model_key)."""
+
+    model: np.ndarray  # (k,) int64 codes, cones.FPC / PCWF / SFCE
+    mu: np.ndarray  # (k,)
+    c: np.ndarray  # (k,) mu / mu_t for SFCE, else 0
+    off: np.ndarray  # (k + 1,) int64 offsets of x_i
+    tau: np.ndarray  # indices of the x_tau components
+
+
+@lru_cache(maxsize=256)
+def _flatten(model_key: tuple) -> Flat:
+    models, mu_k, mut_k = model_key
+    model = np.array([cones.MODEL_CODE[m.value] for m in models], dtype=np.int64)
+    mu = np.array(mu_k, dtype=float)
+    c = np.zeros(len(models))
+    sfce = np.flatnonzero(model == cones.SFCE)
+    c[sfce] = mu[sfce] / np.array([mut_k[i] for i in sfce], dtype=float)
+    off = np.zeros(len(models) + 1, dtype=np.int64)
+    off[1:] = np.cumsum([m.size for m in models])
+    tau = off[sfce] + 3
+    for arr in (model, mu, c, off, tau):
+        arr.setflags(write=False)
+    return Flat(model, mu, c, off, tau)
+
+
+def flatten(problem: GraspProblem) -> Flat:
+    """The kernel arrays of the problem's contact models (shared by equal model lists)."""
+    return _flatten(problem.model_key)
