@@ -35,7 +35,9 @@ from gfobench import algorithms
 from gfobench.algorithms.base import Solver, SolveResult, Status
 from gfobench.bench.measure import measure
 from gfobench.bench.settings import Setting
+from gfobench.bench.trajectory import StepOut, local_steps
 from gfobench.problems.problem import GraspProblem
+from gfobench.problems.trajectory import Trajectory
 
 HARD_FLOOR_S = 10.0  # s: no solve is killed sooner (a loaded machine, a GC pause)
 HARD_FACTOR = 5.0  # the hard limit in units of the setting's time limit, above the floor
@@ -82,6 +84,12 @@ def _serve(conn: Connection, name: str, factory: Factory) -> None:
     limit_threads()  # again: the first solve loads the conic solvers' OpenMP
     conn.send(("ready", os.getpid()))
     while (request := conn.recv()) is not None:
+        if request[0] == "steps":  # a trajectory pass: a step, then wait for "next"
+            for out in local_steps(solver, *request[1:]):
+                conn.send(("step", out))
+                if conn.recv() != "next":
+                    break
+            continue
         problem, setting, warmup, reps = request
         problem.prepare()  # grasp data off the clock
         for _ in range(warmup):
@@ -95,6 +103,12 @@ def _serve(conn: Connection, name: str, factory: Factory) -> None:
 def _aborted(name: str, status: Status, message: str, solve_s: float = math.nan
              ) -> SolveResult:
     return SolveResult(name, status, None, message=message, solve_s=solve_s)
+
+
+def _lost(name: str, step: int, status: Status, message: str, waited: float) -> StepOut:
+    """The row of a trajectory step that did not come back from its worker."""
+    return StepOut(step, False, 0.0, waited, None, 0, math.inf,
+                   _aborted(name, status, message, waited))
 
 
 class Worker:
@@ -194,6 +208,52 @@ class Worker:
             yield r, msg[2]
             limit = self.limits.hard(setting)
 
+    def steps(self, setting: Setting, traj: Trajectory, mode: str, start: int,
+              x_prev: Any) -> Iterator[StepOut]:
+        """A trajectory pass from ``start`` (a ``trajectory.Stepper``): each step measured in
+        the worker, checked and stored by the consumer before the next one runs.  A step
+        past the hard limit is killed (a ``time_limit`` step), a death is a ``crashed``
+        step; the pass goes on from the next step with a fresh worker, cold."""
+        while start < len(traj):
+            why = self._ready()
+            if why:
+                yield _lost(self.name, start, Status.CRASHED, f"not run: {why}", 0.0)
+                return
+            assert self.conn is not None
+            self.conn.send(("steps", setting, traj, mode, start, x_prev))
+            self.busy, limit = True, self.limits.first(setting, 1)
+            while start < len(traj):
+                t0 = time.monotonic()
+                try:
+                    msg = self._receive(limit)
+                except (EOFError, OSError):
+                    code = self._exit_code()
+                    self.kill()
+                    yield _lost(self.name, start, Status.CRASHED, f"worker died ({code}) "
+                                f"during step {start}", time.monotonic() - t0)
+                    break
+                if msg is None:
+                    waited = time.monotonic() - t0
+                    self.kill()
+                    yield _lost(self.name, start, Status.TIME_LIMIT, f"killed after "
+                                f"{waited:.1f} s: no answer within the hard limit {limit:.1f} "
+                                f"s (time limit {setting.time_limit:g} s)", waited)
+                    break
+                out: StepOut = msg[1]
+                try:
+                    yield out
+                except GeneratorExit:  # the consumer stops the pass (its time cap)
+                    self.conn.send("stop")
+                    self.busy = False
+                    raise
+                start, x_prev = out.step + 1, out.x
+                self.conn.send("next")
+                limit = self.limits.hard(setting)
+            else:
+                self.busy = False
+                return
+            start, x_prev = start + 1, None  # after a kill or a death: the next step, cold
+
     def _not_run(self, reps: Sequence[int], why: str, status: Status
                  ) -> Iterator[tuple[int, SolveResult]]:
         for r in reps:
@@ -235,6 +295,14 @@ class Isolation:
             self.close()
             self.worker = Worker(name, self.factory, self.limits)
         yield from self.worker.results(problem, setting, warmup, reps)
+
+    def steps(self, name: str, setting: Setting, traj: Trajectory, mode: str, start: int,
+              x_prev: Any) -> Iterator[StepOut]:
+        """A trajectory pass in ``name``'s worker (a ``trajectory.Stepper``)."""
+        if self.worker is None or self.worker.name != name:
+            self.close()
+            self.worker = Worker(name, self.factory, self.limits)
+        yield from self.worker.steps(setting, traj, mode, start, x_prev)
 
     def close(self) -> None:
         if self.worker is not None:

@@ -36,6 +36,7 @@ from gfobench.bench.rundir import RunLock, check_resumable, run_key
 from gfobench.bench.schema import RESULTS
 from gfobench.bench.trajectory import (
     TrajectoryPlan,
+    in_process,
     plan_trajectory,
     prepare_references,
     run_trajectory,
@@ -138,14 +139,19 @@ def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
         elif config.in_process:
             run_grid(config, table, cases, algs, solvers, refs, progress=progress.update,
                      summary=summary)
-        else:  # a worker process per algorithm (bench/isolation.py)
+        if config.distributed or config.in_process:
+            table.flush()
+            if plan is not None:
+                summary.trajectory_rows = run_trajectory(plan, in_process(solvers), refs,
+                                                         progress=progress.update)
+        else:  # a worker process per algorithm (bench/isolation.py), trajectory too
             with Isolation() as isolation:
                 run_grid(config, table, cases, algs, solvers, refs,
                          progress=progress.update, summary=summary, isolation=isolation)
-        table.flush()
-        if plan is not None:
-            summary.trajectory_rows = run_trajectory(plan, solvers, refs,
-                                                     progress=progress.update)
+                table.flush()
+                if plan is not None:
+                    summary.trajectory_rows = run_trajectory(plan, isolation.steps, refs,
+                                                             progress=progress.update)
         progress.update("convergence data, the paper's numbers")
         collect_convergence(out, algs, config.rerun)
         if "paper" in config.sets:

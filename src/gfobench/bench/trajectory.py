@@ -21,13 +21,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from gfobench.algorithms.base import Solver
+from gfobench.algorithms.base import Solver, SolveResult
 from gfobench.bench import storage
 from gfobench.bench.measure import Check, ReferenceCache, check, gc_paused
 from gfobench.bench.schema import TRAJECTORY
@@ -147,21 +147,31 @@ def reference_step(traj: Trajectory, step: int) -> bool:
     return step % every == 0 or step == len(traj) - 1
 
 
-def run_pass(plan: TrajectoryPlan, p: Pass, solver: Solver, refs: ReferenceCache,
-             progress: Callable[[str, int], None] | None = None) -> int:
-    """Run one algorithm along the trajectory; rows go to the plan's table."""
-    s, traj = plan.setting, plan.trajectory(p.period_s)
-    ctl = controller_for(solver, s, traj.start.shape[0])
-    P0, N0, T0 = traj.contact_arrays(p.resume_at)
+@dataclass
+class StepOut:
+    """One measured control step, as the pass records it."""
+
+    step: int
+    warm: bool  # started from the previous step's forces
+    kinematics_s: float  # the contact kinematics (positions, normals, frames)
+    step_s: float  # GraspController.step: grasp data and solve
+    x: np.ndarray | None
+    iterations: int
+    objective: float
+    result: SolveResult
+
+
+def local_steps(solver: Solver, setting: Setting, traj: Trajectory, mode: str, start: int,
+                x_prev: np.ndarray | None) -> Iterator[StepOut]:
+    """The pass's steps from ``start`` on, measured in this process (one at a time: the
+    consumer checks and stores a step before the next one runs)."""
+    ctl = controller_for(solver, setting, traj.start.shape[0])
+    P0, N0, T0 = traj.contact_arrays(start)
     ctl.step(P0, N0, traj.wrench, T0)  # warm-up, not recorded: compiled code, caches
-    ctl.x_prev = p.x_prev if p.mode == "warm" else None
-    wrench, times = traj.wrench, traj.times
-    label = f"trajectory: {p.algorithm} {p.mode} @ {1.0 / p.period_s:g} Hz"
-    count, t_pass = 0, time.perf_counter()
-    for step in range(p.resume_at, len(traj)):
-        if time.perf_counter() - t_pass > plan.cap_s:
-            break  # cut: the rows so far are kept, a later run resumes the pass
-        if p.mode == "cold":
+    ctl.x_prev = x_prev if mode == "warm" else None
+    wrench = traj.wrench
+    for step in range(start, len(traj)):
+        if mode == "cold":
             ctl.reset()
         warm = ctl.x_prev is not None
         with gc_paused():  # one control step, timed as a whole
@@ -171,24 +181,61 @@ def run_pass(plan: TrajectoryPlan, p: Pass, solver: Solver, refs: ReferenceCache
             out = ctl.step(P, N, wrench, T)
             t2 = time.perf_counter()
         assert out.result is not None
-        c = _check(refs, traj, step, out.result, s, reference_step(traj, step))
-        x = out.x
-        normals = x[ctl.normal_index] if x is not None else np.full(ctl.k, math.nan)
-        plan.table.add([{  # journaled at once: a kill loses no measured step
-            "algorithm": p.algorithm, "settings": s.name, "rate_hz": 1.0 / p.period_s,
-            "mode": p.mode, "step": int(step), "t": float(times[step]),
-            "kinematics_s": float(t1 - t0), "setup_s": float(out.result.setup_s),
-            "solve_s": float(t2 - t1), "latency_s": float(t2 - t0),
-            "deadline_miss": bool(t2 - t0 > p.period_s), "status": str(c.status),
-            "verified": bool(c.verified), "iterations": int(out.iterations),
-            "objective": float(out.objective), "gap": float(c.gap), "warm": warm,
-            "normal_forces": [float(v) for v in normals],
-            "x": [] if x is None else [float(v) for v in x],
-            "harness_error": c.harness_error[:500],
-        }])
-        count += 1
-        if progress and count % PROGRESS_EVERY == 0:
-            progress(label, PROGRESS_EVERY)
+        yield StepOut(step, warm, t1 - t0, t2 - t1, out.x, out.iterations, out.objective,
+                      out.result)
+
+
+#: runs a pass's steps: (algorithm, setting, trajectory, mode, start, x_prev) -> StepOuts
+Stepper = Callable[[str, Setting, Trajectory, str, int, "np.ndarray | None"],
+                   Iterator[StepOut]]
+
+
+def in_process(solvers: dict[str, Solver]) -> Stepper:
+    """A Stepper measuring in this process with ``solvers``."""
+    def steps(name, setting, traj, mode, start, x_prev):
+        return local_steps(solvers[name], setting, traj, mode, start, x_prev)
+    return steps
+
+
+def run_pass(plan: TrajectoryPlan, p: Pass, steps: Stepper, refs: ReferenceCache,
+             progress: Callable[[str, int], None] | None = None) -> int:
+    """Run one algorithm along the trajectory; rows go to the plan's table."""
+    s, traj = plan.setting, plan.trajectory(p.period_s)
+    normal_index = traj.problem(0).normal_index
+    times = traj.times
+    label = f"trajectory: {p.algorithm} {p.mode} @ {1.0 / p.period_s:g} Hz"
+    count, t_pass = 0, math.inf
+    measured = steps(p.algorithm, s, traj, p.mode, p.resume_at, p.x_prev)
+    try:
+        for out in measured:
+            if count == 0:  # the pass's clock starts at its first step (not the warm-up)
+                t_pass = time.perf_counter() - out.kinematics_s - out.step_s
+            step, x = out.step, out.x
+            c = _check(refs, traj, step, out.result, s, reference_step(traj, step))
+            normals = x[normal_index] if x is not None else np.full(len(normal_index),
+                                                                    math.nan)
+            plan.table.add([{  # journaled at once: a kill loses no measured step
+                "algorithm": p.algorithm, "settings": s.name, "rate_hz": 1.0 / p.period_s,
+                "mode": p.mode, "step": int(step), "t": float(times[step]),
+                "kinematics_s": float(out.kinematics_s), "setup_s": float(out.result.setup_s),
+                "solve_s": float(out.step_s), "latency_s": float(out.kinematics_s + out.step_s),
+                "deadline_miss": bool(out.kinematics_s + out.step_s > p.period_s),
+                "status": str(c.status), "verified": bool(c.verified),
+                "iterations": int(out.iterations), "objective": float(out.objective),
+                "gap": float(c.gap), "warm": out.warm,
+                "normal_forces": [float(v) for v in normals],
+                "x": [] if x is None else [float(v) for v in x],
+                "harness_error": c.harness_error[:500],
+            }])
+            count += 1
+            if progress and count % PROGRESS_EVERY == 0:
+                progress(label, PROGRESS_EVERY)
+            if time.perf_counter() - t_pass > plan.cap_s:
+                break  # cut: the rows so far are kept, a later run resumes the pass
+    finally:
+        close = getattr(measured, "close", None)
+        if close is not None:
+            close()  # an isolated pass tells its worker to stop
     if progress and count % PROGRESS_EVERY:
         progress(label, count % PROGRESS_EVERY)
     plan.table.flush()
@@ -196,14 +243,14 @@ def run_pass(plan: TrajectoryPlan, p: Pass, solver: Solver, refs: ReferenceCache
     return count
 
 
-def run_trajectory(plan: TrajectoryPlan, solvers: dict[str, Solver], refs: ReferenceCache,
+def run_trajectory(plan: TrajectoryPlan, steps: Stepper, refs: ReferenceCache,
                    progress: Callable[[str, int], None] | None = None) -> int:
     """Every pending pass of the plan; returns the number of rows measured."""
     count = 0
     try:
         for p in plan.passes:
             if not p.done:
-                count += run_pass(plan, p, solvers[p.algorithm], refs, progress)
+                count += run_pass(plan, p, steps, refs, progress)
     finally:
         plan.table.close()
     return count

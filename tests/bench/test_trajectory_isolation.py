@@ -1,0 +1,83 @@
+"""The trajectory experiment in worker processes: a step that hangs or kills its worker is
+a ``time_limit`` / ``crashed`` row, the pass goes on (or stops at its cap) and an isolated
+pass measures what an in-process pass does."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from gfobench import algorithms
+from gfobench.bench import storage
+from gfobench.bench.config import RunConfig
+from gfobench.bench.isolation import HardLimits, Isolation
+from gfobench.bench.measure import ReferenceCache
+from gfobench.bench.schema import TRAJECTORY
+from gfobench.bench.trajectory import Pass, TrajectoryPlan, in_process, run_pass
+from gfobench.problems.trajectory import Trajectory
+from oracles import hang_solver
+
+LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0)
+PERIOD = 0.1  # s: a short trajectory (0.3 s: 4 steps)
+
+
+@pytest.fixture
+def test_solvers(monkeypatch):
+    monkeypatch.setitem(algorithms._REGISTRY, "hang", "oracles.hang_solver:HangSolver")
+    monkeypatch.setitem(algorithms._REGISTRY, "crash", "oracles.hang_solver:CrashSolver")
+
+
+def _plan(tmp_path, cap_s: float) -> TrajectoryPlan:
+    setting = RunConfig().setting("mid")
+    plan = TrajectoryPlan(setting, storage.Table(tmp_path, TRAJECTORY), [], cap_s)
+    plan.trajectories[PERIOD] = Trajectory(rate=1.0 / PERIOD, duration=0.3)
+    return plan
+
+
+def _rows(plan: TrajectoryPlan, tmp_path) -> list[dict]:
+    plan.table.close()
+    df = storage.read_table(tmp_path, TRAJECTORY)
+    return df.sort_values(["algorithm", "mode", "step"]).to_dict("records")
+
+
+def test_a_hung_step_is_killed_recorded_and_the_pass_stops_at_its_cap(tmp_path, test_solvers):
+    plan = _plan(tmp_path, cap_s=0.01)
+    p = Pass("hang", PERIOD, "warm")
+    with Isolation(hang_solver.factory, LIMITS) as iso:
+        count = run_pass(plan, p, iso.steps, ReferenceCache())
+    rows = _rows(plan, tmp_path)
+    assert count == 1 and not p.done and len(rows) == 1
+    assert rows[0]["status"] == "time_limit" and rows[0]["step"] == 0
+    assert len(rows[0]["x"]) == 0 and math.isinf(rows[0]["objective"])
+
+
+def test_a_dead_worker_is_a_crashed_step_and_the_pass_goes_on(tmp_path, test_solvers):
+    plan = _plan(tmp_path, cap_s=600.0)
+    p = Pass("crash", PERIOD, "cold")
+    with Isolation(hang_solver.factory, LIMITS) as iso:
+        count = run_pass(plan, p, iso.steps, ReferenceCache())
+    rows = _rows(plan, tmp_path)
+    n = len(plan.trajectory(PERIOD))
+    assert count == n and p.done and [r["step"] for r in rows] == list(range(n))
+    assert {r["status"] for r in rows} == {"crashed"}
+
+
+def test_an_isolated_pass_measures_what_an_in_process_pass_does(tmp_path):
+    out = {}
+    for where in ("iso", "local"):
+        plan = _plan(tmp_path / where, cap_s=600.0)
+        p = Pass("htl", PERIOD, "warm")
+        if where == "iso":
+            with Isolation(limits=LIMITS) as iso:
+                run_pass(plan, p, iso.steps, ReferenceCache())
+        else:
+            run_pass(plan, p, in_process({"htl": algorithms.get("htl")}), ReferenceCache())
+        assert p.done
+        out[where] = _rows(plan, tmp_path / where)
+    a, b = out["iso"], out["local"]
+    assert [r["status"] for r in a] == [r["status"] for r in b] == ["optimal"] * len(a)
+    assert all(r["verified"] for r in a) and all(r["warm"] for r in a[1:])
+    np.testing.assert_allclose([r["objective"] for r in a], [r["objective"] for r in b],
+                               rtol=1e-9)
