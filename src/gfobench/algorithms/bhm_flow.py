@@ -27,6 +27,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 import scipy.sparse as sp
@@ -85,6 +86,14 @@ class DeadlinePassed(GfobenchError):
     """The deadline passed while the full projection was being factored."""
 
 
+@cache
+def _panels_compiled() -> bool:
+    """Compile (or load from the cache) the panel kernel on a 2 x 2 matrix, once per
+    process, so that no timed panel (the first measures the speed) includes the JIT."""
+    return bool(kf.factor_panels(np.eye(2), 0, 2, np.empty((1, 1)), np.empty((1, 1)),
+                                 np.empty((2, 1)), np.array([1.0, 0.0, -1.0])))
+
+
 def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix,
                     deadline: Deadline | None = None) -> KernelProjection:
     """The paper's full projection: B B^T formed from the whole B and factored, for this grasp.
@@ -100,6 +109,7 @@ def full_projection(B1: sp.csr_matrix, B2: sp.csr_matrix,
     if deadline is None or deadline.t_end == math.inf:
         ok = kf.factor(L)
     else:
+        _panels_compiled()
         coef = np.array([1.0, 0.0, -1.0])
         work = {b: (np.empty((b, b)), np.empty((b, b)), np.empty((m, b)))
                 for b in (FIRST_PANEL, PANEL)}
