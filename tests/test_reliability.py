@@ -139,3 +139,46 @@ def test_report_section_of_a_stored_fuzz_run(tmp_path, ref1):
     assert "**False claims (optimal or feasible): 1.**" in text
     line_b = next(li for li in text.splitlines() if li.startswith("| b |"))
     assert line_b.split("|")[7].strip() == "1"  # b's false_opt column
+
+
+def test_fuzz_runs_made_in_pieces_merge_into_one(tmp_path, ref1):
+    """scripts/fuzz_merge.py: consecutive ranges merge (rows, tables, every part's command
+    in run.json and in the report); a gap between the parts is refused."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    from gfobench.report.reliability import reliability_section
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "fuzz_merge.py"
+    spec = importlib.util.spec_from_file_location("fuzz_merge", path)
+    assert spec is not None and spec.loader is not None
+    merge = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(merge)
+    base = {"category": "mu", "name": "g", "k": 3, "models": "PCWF", "wrench_norm": 10.0,
+            "size": 0.1, "mu_min": 0.5, "rank_G": 6, "reference": "optimum",
+            "phi_star": ref1.phi, "time_limit": 1.0, "cond_GGt": 10.0, "algorithm": "a"}
+    good = judge(EX1, _result(ref1.reference.x), ref1, 0.01)
+    bad = judge(EX1, _result(np.zeros(EX1.n)), ref1, 0.01)
+    parts = []
+    for start, count, verdict in ((0, 2, good), (2, 1, bad), (4, 1, good)):
+        run = tmp_path / f"part-{start}"
+        run.mkdir()
+        frame([base | {"index": i} | verdict for i in range(start, start + count)]
+              ).to_parquet(run / "rows.parquet", index=False)
+        (run / "run.json").write_text(json.dumps({
+            "count": count, "start": start, "seed": 0, "algorithms": ["a"], "time_limit": 1.0,
+            "kill_after": 20.0, "elapsed_s": 10.0, "command": f"scripts/fuzz.py --start {start}",
+            "git_commit": "abcdef0123"}))
+        parts.append(run)
+    assert merge.main(["--out", str(tmp_path / "m"), *map(str, parts)]) == 2  # 3 is missing
+    out = tmp_path / "results" / "fuzz-3"
+    assert merge.main(["--out", str(out), str(parts[1]), str(parts[0])]) == 0
+    meta = json.loads((out / "run.json").read_text())
+    assert meta["count"] == 3 and meta["start"] == 0 and meta["rows"] == 3
+    assert [p["start"] for p in meta["parts"]] == [0, 2]
+    text = reliability_section(tmp_path / "results")
+    assert "fuzz-3: 3 adversarial grasps" in text
+    assert "grasps 0-1: `scripts/fuzz.py --start 0` at commit abcdef0" in text
+    assert "grasps 2-2: `scripts/fuzz.py --start 2`" in text
+    assert "**False claims (optimal or feasible): 1.**" in text

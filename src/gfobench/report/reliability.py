@@ -22,6 +22,19 @@ def _rows(run: Path) -> pd.DataFrame | None:
     return None
 
 
+def _made_by(meta: dict) -> str:
+    """Which command (or, for a merged run, which commands) made a fuzz run."""
+    def one(m: dict) -> str:
+        commit = m.get("git_commit")
+        return (f"`{m.get('command', 'scripts/fuzz.py')}`"
+                + (f" at commit {commit[:7]}" if commit else ""))
+    if not meta.get("parts"):
+        return "Made by " + one(meta)
+    pieces = "; ".join(f"grasps {p['start']}-{p['start'] + p['count'] - 1}: {one(p)}"
+                       for p in meta["parts"])
+    return f"Merged by `{meta.get('command', 'scripts/fuzz_merge.py')}` from {pieces}"
+
+
 def reliability_section(out: Path | None) -> str:
     """Markdown for every ``OUT/fuzz*`` directory with rows; "" when there is none."""
     if out is None:
@@ -39,9 +52,7 @@ def reliability_section(out: Path | None) -> str:
         parts += [
             f"### {run.name}: {grasps} adversarial grasps",
             "",
-            f"Made by `{meta.get('command', 'scripts/fuzz.py')}`"
-            + (f" at commit {meta['git_commit'][:7]}" if meta.get("git_commit") else "")
-            + " "
+            _made_by(meta) + " "
             f"(time limit {meta.get('time_limit', '?')} s per solve, "
             f"{meta.get('elapsed_s', 0.0) / 60:.0f} min, "
             f"{meta.get('worker_restarts', 0)} worker restarts).  Every result judged "
