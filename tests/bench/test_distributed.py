@@ -133,3 +133,46 @@ def test_a_killed_client_resumes_with_another_number_of_workers(tmp_path, cluste
     runs = read_metadata(out)
     assert [r["config"]["workers"] for r in runs] == [1, 0]
     assert runs[0]["key"] == runs[1]["key"]
+
+
+def test_a_foreign_solve_that_hangs_on_a_dask_worker_is_killed_and_recorded(
+        tmp_path, monkeypatch):
+    """A foreign algorithm's solves run in a child of the dask worker (the cluster's workers
+    are not daemonic): a hang is killed at the hard limit, its rows are ``time_limit``, the
+    other algorithms' rows are measured and the run ends."""
+    import dask
+
+    from gfobench import algorithms
+    from gfobench.algorithms.base import Solver
+    from gfobench.bench import distributed
+    from gfobench.bench.grid import build_cases, grid_keys
+    from gfobench.bench.isolation import HardLimits
+    from gfobench.bench.measure import ReferenceCache
+    from oracles import hang_solver
+
+    monkeypatch.setitem(algorithms._REGISTRY, "hang", "oracles.hang_solver:HangSolver")
+    monkeypatch.setenv(hang_solver.NOT_HERE, "1")  # the client's probe does not hang
+    algs = ("hang", "htl")
+    with dask.config.set({"distributed.worker.daemon": False}), \
+            dd.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                            dashboard_address=None, silence_logs=logging.ERROR) as c, \
+            dd.Client(c) as client:
+        client.wait_for_workers(1, timeout=60)
+        client.run(hang_solver.hang_here)  # the workers (and their children) hang
+        client.run(distributed.configure_isolation, hang_solver.factory,
+                   HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0))
+        cfg = RunConfig(out=str(tmp_path), sets=("random",), fingers=(3,), count=2,
+                        algorithms=algs, repeat=2, settings=("mid",), warmup=0,
+                        scheduler=c.scheduler_address)
+        cases = build_cases(cfg)
+        table = storage.Table(tmp_path, RESULTS)
+        solvers: dict[str, Solver] = {a: hang_solver.factory(a) for a in algs}
+        distributed.run_grid(cfg, table, cases, algs, solvers, ReferenceCache())
+        table.close()
+    df = storage.read_table(tmp_path, RESULTS)
+    assert {tuple(r) for r in df[list(RESULTS.key)].itertuples(index=False)} == grid_keys(
+        cfg, cases, algs)
+    hung = df[df["algorithm"] == "hang"]
+    assert set(hung["status"]) == {"time_limit"}
+    assert hung["message"].str.startswith(("killed after", "not run")).all()
+    assert set(df[df["algorithm"] == "htl"]["status"]) == {"optimal"}

@@ -13,14 +13,26 @@ from gfobench.algorithms.base import RunOutput, Solver, Status
 from gfobench.reliability.pool import make_solver
 
 HANG_S = 3600.0
+NOT_HERE = "GFOBENCH_TEST_NO_HANG"  # set in a process's environment: no hang or crash there
+
+
+def hang_here() -> None:
+    """Undo NOT_HERE in this process (e.g. on dask workers: ``client.run(hang_here)``)."""
+    os.environ.pop(NOT_HERE, None)
+
+
+def _real(problem) -> bool:
+    """A grasp to hang on: not a worker's warm-up (Example 1), not in a NOT_HERE process."""
+    return not problem.name.startswith("example") and not os.environ.get(NOT_HERE)
 
 
 class HangSolver(Solver):
     name = "hang"
     description = "sleeps inside run, ignoring its deadline (only on real grasps)"
+    foreign = True  # as a foreign library that blocks inside one call
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
-        if not problem.name.startswith("example"):  # the worker's warm-up returns
+        if _real(problem):  # the worker's warm-up returns
             time.sleep(HANG_S)
         return RunOutput(Status.FAILED, message="woke up")
 
@@ -30,7 +42,7 @@ class CrashSolver(HangSolver):
     description = "ends its process with exit code 3 (only on real grasps)"
 
     def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
-        if not problem.name.startswith("example"):
+        if _real(problem):
             os._exit(3)
         return RunOutput(Status.FAILED, message="not crashed")
 

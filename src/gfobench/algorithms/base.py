@@ -227,6 +227,9 @@ class Solver(ABC):
     #: timed repetitions the benchmark runs at most (None: the grid's ``repeat``): fixed per
     #: algorithm, so the rows of a grid never depend on how long a solve took
     max_repeat: ClassVar[int | None] = None
+    #: True when the on-line solve runs inside a foreign library that can block past its
+    #: deadline (cvxpy, Clarabel, SCS, OSQP, proxsuite): a dask run isolates these solves
+    foreign: ClassVar[bool] = False
 
     def __init__(self, **options: Any) -> None:
         declared = {o.name: o for o in self.declared_options()}

@@ -123,6 +123,7 @@ class _CvxpyMaxdet(Solver):
     solver: ClassVar[str]
     maxdet = True
     strict = True
+    foreign = True
 
     offline_cache_size = CACHE_SIZE
 

@@ -110,6 +110,7 @@ class _PyramidQP(Solver):
     maxdet = False
     strict = False
     exact_cones = False  # inscribed pyramids: may call a feasible grasp infeasible
+    foreign = True
     own_units = "invariant"  # own_objective: the cost in the twin's units, not converted
     warm_start = WarmStart.GUESS
     default_max_iter = 10_000

@@ -77,6 +77,7 @@ class SocpClarabel(Solver):
     variant = "another objective: min total normal force on the exact SOCs (boundary optimum)"
     maxdet = False
     strict = False
+    foreign = True
     own_units = "invariant"  # e0^T x
     default_max_iter = 200
     stopping = ("Clarabel tol_gap_abs = tol, tol_gap_rel = tol/100 (gap in e0^T x in the "

@@ -23,22 +23,31 @@ from __future__ import annotations
 
 import itertools
 import logging
+import multiprocessing as mp
 import os
 import socket
 import threading
 import time
 import uuid
 from collections import Counter, OrderedDict
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from gfobench import algorithms
 from gfobench.algorithms.base import Solver
 from gfobench.bench import storage
 from gfobench.bench.chunks import CaseRef, Chunk, Planner, case_refs, draw, probe
 from gfobench.bench.config import RunConfig
-from gfobench.bench.grid import Case, Progress, RunSummary, pending_tasks, task_rows
+from gfobench.bench.grid import (
+    Case,
+    Progress,
+    RunSummary,
+    isolated_rows,
+    pending_tasks,
+    task_rows,
+)
+from gfobench.bench.isolation import Factory, HardLimits, Isolation, make_solver
 from gfobench.bench.measure import ReferenceCache
 from gfobench.bench.metadata import update_last_run
 from gfobench.errors import GfobenchError
@@ -96,11 +105,38 @@ def host_info() -> dict:
 
 
 # -- the worker side -----------------------------------------------------------------------
+@dataclass
+class IsolationSetup:
+    """How a worker builds its solvers and the child processes of the foreign ones
+    (``configure_isolation``; tests give a factory of their own and small limits)."""
+
+    factory: Factory = make_solver
+    limits: HardLimits = field(default_factory=HardLimits)
+
+
+_setup = IsolationSetup()
+
+
+def configure_isolation(factory: Factory, limits: HardLimits) -> None:
+    """Set this worker's IsolationSetup (e.g. ``client.run(configure_isolation, ...)``)."""
+    global _setup
+    _setup = IsolationSetup(factory, limits)  # every thread's state is rebuilt with it
+
+
+def can_isolate() -> bool:
+    """A worker may start child processes: dask's are daemonic unless configured not to
+    be (``distributed.worker.daemon: False``; ``DASK_DISTRIBUTED__WORKER__DAEMON=False``)."""
+    return not mp.current_process().daemon
+
+
 class _WorkerState:
-    """One thread's solvers, drawn problems and reference optima, kept across tasks."""
+    """One thread's solvers, drawn problems and reference optima, kept across tasks, and
+    a worker process per foreign algorithm (``Solver.foreign``) to solve in."""
 
     def __init__(self) -> None:
+        self.setup = _setup
         self.solvers: dict[str, Solver] = {}
+        self.isolations: dict[str, Isolation] = {}
         self.refs = ReferenceCache()
         self.cases: OrderedDict[CaseRef, Case] = OrderedDict()
         self.drawn = 0  # problems drawn since the references were last dropped
@@ -108,9 +144,21 @@ class _WorkerState:
     def solver(self, name: str) -> Solver:
         s = self.solvers.get(name)
         if s is None:
-            s = self.solvers[name] = algorithms.get(name, record=False)
+            s = self.solvers[name] = self.setup.factory(name)
             limit_threads()  # after its libraries are loaded, so the limit reaches them
         return s
+
+    def rows(self, task: tuple, warmup: int) -> Iterator[dict]:
+        """A task's rows: a foreign algorithm's solves in its own child process (killed
+        at the hard limit: a ``time_limit`` row), the others here (they poll deadlines)."""
+        solver = self.solver(task[0])
+        if solver.foreign and can_isolate():
+            iso = self.isolations.get(task[0])
+            if iso is None:
+                iso = self.isolations[task[0]] = Isolation(self.setup.factory,
+                                                           self.setup.limits)
+            return isolated_rows(task, iso, self.refs, warmup)
+        return task_rows(task, solver, self.refs, warmup)
 
     def case(self, ref: CaseRef) -> Case:
         c = self.cases.get(ref)
@@ -131,7 +179,7 @@ _local = threading.local()
 
 def _state() -> _WorkerState:
     st = getattr(_local, "state", None)
-    if st is None:
+    if st is None or st.setup is not _setup:
         st = _local.state = _WorkerState()
     return st
 
@@ -159,7 +207,7 @@ def run_chunk(chunk: Chunk, warmup: int, host_workers: Mapping[str, int]) -> dic
             break
         case = st.case(chunk.cases[job.case])
         task = (job.algorithm, job.setting, case, list(job.reps))
-        for row in task_rows(task, st.solver(job.algorithm), st.refs, warmup):
+        for row in st.rows(task, warmup):
             row["host_workers"] = n
             rows.append(row)
         done += 1
@@ -190,9 +238,12 @@ class _Session:
             if cfg.scheduler is not None:
                 self.client = dd.Client(cfg.scheduler, timeout="20s")
             else:
-                self.cluster = dd.LocalCluster(
-                    n_workers=cfg.workers, threads_per_worker=1, processes=True,
-                    dashboard_address=None, silence_logs=logging.ERROR, env=_ENV)
+                import dask
+
+                with dask.config.set({"distributed.worker.daemon": False}):  # children
+                    self.cluster = dd.LocalCluster(
+                        n_workers=cfg.workers, threads_per_worker=1, processes=True,
+                        dashboard_address=None, silence_logs=logging.ERROR, env=_ENV)
                 self.client = dd.Client(self.cluster)
             self.client.wait_for_workers(1, timeout=120)
         except (OSError, TimeoutError, RuntimeError) as exc:
