@@ -116,6 +116,8 @@ def plan_trajectory(config, algs: Sequence[str], out: Path) -> TrajectoryPlan:
                 elif rows:
                     plan.table.discard([(a, setting.name, 1.0 / period, mode, s) for s in rows])
                 plan.passes.append(p)
+    order = {a: i for i, a in enumerate(algs)}  # algorithm-major: one worker per algorithm
+    plan.passes.sort(key=lambda p: order[p.algorithm])
     return plan
 
 
