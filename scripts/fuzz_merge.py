@@ -52,8 +52,12 @@ def main(argv: list[str] | None = None) -> int:
     frames = [pd.read_parquet(args.parts[i] / "rows.parquet") for i in order]
     df = pd.concat(frames, ignore_index=True)
     first, count = metas[order[0]]["start"], end - metas[order[0]]["start"]
-    if df["index"].nunique() != count or df["index"].min() != first:
-        print("the parts' rows do not cover their grasp ranges", file=sys.stderr)
+    per_algorithm = df.groupby("algorithm")["index"].nunique()
+    if (df["index"].nunique() != count or df["index"].min() != first
+            or set(per_algorithm.index) != set(m0_algs := metas[order[0]]["algorithms"])
+            or (per_algorithm != count).any() or len(df) != count * len(m0_algs)):
+        print("the parts' rows do not cover their grasp ranges (one row per grasp and "
+              "algorithm)", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
     df.to_parquet(args.out / "rows.parquet", index=False)

@@ -97,7 +97,10 @@ def test_the_generic_path_solves_the_validated_problem_of_each_step(with_tangent
         np.testing.assert_allclose(G, p.G, rtol=0, atol=1e-13)
         np.testing.assert_allclose(frames, p.frames, rtol=0, atol=1e-13)
         moved = hand._like.moved(P.copy(), frames, G, f, T is not None)
-        assert moved.model_key == p.model_key and np.array_equal(moved.weights, p.weights)
+        for a, b in zip(moved.contacts, p.contacts, strict=True):  # what a file would say
+            assert a.model == b.model and a.mu == b.mu and a.mu_torsion == b.mu_torsion
+            np.testing.assert_array_equal(a.position, b.position)
+            np.testing.assert_allclose(a.normal, b.normal, rtol=0, atol=1e-15)
         ref = solver.solve(p, tol=hand.tol)  # the controller's tolerance
         assert out.status == ref.status, (out.message, ref.message)
         if ref.status == "optimal":

@@ -146,7 +146,7 @@ def test_a_foreign_solve_that_hangs_on_a_dask_worker_is_killed_and_recorded(
     from gfobench.algorithms.base import Solver
     from gfobench.bench import distributed
     from gfobench.bench.grid import build_cases, grid_keys
-    from gfobench.bench.isolation import HardLimits
+    from gfobench.bench.isolation import HardLimits, configure_isolation
     from gfobench.bench.measure import ReferenceCache
     from oracles import hang_solver
 
@@ -159,7 +159,8 @@ def test_a_foreign_solve_that_hangs_on_a_dask_worker_is_killed_and_recorded(
             dd.Client(c) as client:
         client.wait_for_workers(1, timeout=60)
         client.run(hang_solver.hang_here)  # the workers (and their children) hang
-        client.run(distributed.configure_isolation, hang_solver.factory,
+        assert all(h["isolated"] for h in client.run(distributed.host_info).values())
+        client.run(configure_isolation, hang_solver.factory,
                    HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0))
         cfg = RunConfig(out=str(tmp_path), sets=("random",), fingers=(3,), count=2,
                         algorithms=algs, repeat=2, settings=("mid",), warmup=0,

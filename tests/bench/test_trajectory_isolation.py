@@ -19,7 +19,8 @@ from gfobench.bench.trajectory import Pass, TrajectoryPlan, in_process, run_pass
 from gfobench.problems.trajectory import Trajectory
 from oracles import hang_solver
 
-LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0)
+LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0)  # for the hang and the crash
+ROOMY = HardLimits(floor_s=30.0, factor=5.0, setup_s=120.0)  # no kill on a loaded machine
 PERIOD = 0.1  # s: a short trajectory (0.3 s: 4 steps)
 
 
@@ -70,7 +71,7 @@ def test_an_isolated_pass_measures_what_an_in_process_pass_does(tmp_path):
         plan = _plan(tmp_path / where, cap_s=600.0)
         p = Pass("htl", PERIOD, "warm")
         if where == "iso":
-            with Isolation(limits=LIMITS) as iso:
+            with Isolation(limits=ROOMY) as iso:
                 run_pass(plan, p, iso.steps, ReferenceCache())
         else:
             run_pass(plan, p, in_process({"htl": algorithms.get("htl")}), ReferenceCache())
@@ -81,3 +82,22 @@ def test_an_isolated_pass_measures_what_an_in_process_pass_does(tmp_path):
     assert all(r["verified"] for r in a) and all(r["warm"] for r in a[1:])
     np.testing.assert_allclose([r["objective"] for r in a], [r["objective"] for r in b],
                                rtol=1e-9)
+
+
+def test_a_pass_cut_at_its_cap_resumes_in_the_same_worker(tmp_path):
+    """The cap stops a pass mid-way ("stop" to the worker, which stays up); the resumed
+    pass runs in the same worker, warm from the stored x, and completes."""
+    plan = _plan(tmp_path, cap_s=0.0)
+    p = Pass("htl", PERIOD, "warm")
+    with Isolation(limits=ROOMY) as iso:
+        assert run_pass(plan, p, iso.steps, ReferenceCache()) == 1 and not p.done
+        assert iso.worker is not None
+        pid = iso.worker.process.pid
+        rows = list(plan.table.rows())
+        p.resume_at, p.x_prev = 1, np.asarray(rows[-1]["x"], float)
+        plan.cap_s = 600.0
+        assert run_pass(plan, p, iso.steps, ReferenceCache()) == len(plan.trajectory(PERIOD)) - 1
+        assert p.done and iso.worker.process.pid == pid and iso.worker.restarts == 0
+    rows = _rows(plan, tmp_path)
+    assert [r["step"] for r in rows] == list(range(len(rows)))
+    assert {r["status"] for r in rows} == {"optimal"} and rows[1]["warm"]

@@ -12,7 +12,7 @@ from typing import Any
 from gfobench.algorithms.base import RunOutput, Solver, Status
 from gfobench.reliability.pool import make_solver
 
-HANG_S = 3600.0
+HANG_S = 120.0  # far past every hard limit of the tests; a regression fails, not hangs
 NOT_HERE = "GFOBENCH_TEST_NO_HANG"  # set in a process's environment: no hang or crash there
 
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import itertools
 import logging
-import multiprocessing as mp
 import os
 import socket
 import threading
@@ -31,7 +30,6 @@ import time
 import uuid
 from collections import Counter, OrderedDict
 from collections.abc import Iterator, Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -47,7 +45,7 @@ from gfobench.bench.grid import (
     pending_tasks,
     task_rows,
 )
-from gfobench.bench.isolation import Factory, HardLimits, Isolation, make_solver
+from gfobench.bench.isolation import Isolation, can_isolate, isolation_setup
 from gfobench.bench.measure import ReferenceCache
 from gfobench.bench.metadata import update_last_run
 from gfobench.errors import GfobenchError
@@ -101,40 +99,17 @@ def host_info() -> dict:
     except (AttributeError, OSError):
         usable = os.cpu_count() or 1
     return {"host": socket.gethostname(), "physical_cores": physical_cores(),
-            "logical_cpus": os.cpu_count(), "usable_cpus": usable, "gfobench": __version__}
+            "logical_cpus": os.cpu_count(), "usable_cpus": usable, "gfobench": __version__,
+            "isolated": can_isolate()}
 
 
 # -- the worker side -----------------------------------------------------------------------
-@dataclass
-class IsolationSetup:
-    """How a worker builds its solvers and the child processes of the foreign ones
-    (``configure_isolation``; tests give a factory of their own and small limits)."""
-
-    factory: Factory = make_solver
-    limits: HardLimits = field(default_factory=HardLimits)
-
-
-_setup = IsolationSetup()
-
-
-def configure_isolation(factory: Factory, limits: HardLimits) -> None:
-    """Set this worker's IsolationSetup (e.g. ``client.run(configure_isolation, ...)``)."""
-    global _setup
-    _setup = IsolationSetup(factory, limits)  # every thread's state is rebuilt with it
-
-
-def can_isolate() -> bool:
-    """A worker may start child processes: dask's are daemonic unless configured not to
-    be (``distributed.worker.daemon: False``; ``DASK_DISTRIBUTED__WORKER__DAEMON=False``)."""
-    return not mp.current_process().daemon
-
-
 class _WorkerState:
     """One thread's solvers, drawn problems and reference optima, kept across tasks, and
     a worker process per foreign algorithm (``Solver.foreign``) to solve in."""
 
     def __init__(self) -> None:
-        self.setup = _setup
+        self.setup = isolation_setup()
         self.solvers: dict[str, Solver] = {}
         self.isolations: dict[str, Isolation] = {}
         self.refs = ReferenceCache()
@@ -147,6 +122,12 @@ class _WorkerState:
             s = self.solvers[name] = self.setup.factory(name)
             limit_threads()  # after its libraries are loaded, so the limit reaches them
         return s
+
+    def close(self) -> None:
+        """End the children (they are daemonic: they also end with this process)."""
+        for iso in self.isolations.values():
+            iso.close()
+        self.isolations.clear()
 
     def rows(self, task: tuple, warmup: int) -> Iterator[dict]:
         """A task's rows: a foreign algorithm's solves in its own child process (killed
@@ -179,7 +160,9 @@ _local = threading.local()
 
 def _state() -> _WorkerState:
     st = getattr(_local, "state", None)
-    if st is None or st.setup is not _setup:
+    if st is None or st.setup is not isolation_setup():  # configure_isolation was called
+        if st is not None:
+            st.close()
         st = _local.state = _WorkerState()
     return st
 
@@ -230,6 +213,7 @@ class _Session:
         self.config = config
         self.cluster: Any = None
         self.client: Any = None
+        self.dask_config: Any = None  # the dask config set while the session lasts
 
     def __enter__(self) -> Any:
         dd = require()
@@ -240,10 +224,13 @@ class _Session:
             else:
                 import dask
 
-                with dask.config.set({"distributed.worker.daemon": False}):  # children
-                    self.cluster = dd.LocalCluster(
-                        n_workers=cfg.workers, threads_per_worker=1, processes=True,
-                        dashboard_address=None, silence_logs=logging.ERROR, env=_ENV)
+                # non-daemonic workers may start children; kept for the whole session, as
+                # the nanny reads it again at every worker (re)start
+                self.dask_config = dask.config.set({"distributed.worker.daemon": False})
+                self.dask_config.__enter__()
+                self.cluster = dd.LocalCluster(
+                    n_workers=cfg.workers, threads_per_worker=1, processes=True,
+                    dashboard_address=None, silence_logs=logging.ERROR, env=_ENV)
                 self.client = dd.Client(self.cluster)
             self.client.wait_for_workers(1, timeout=120)
         except (OSError, TimeoutError, RuntimeError) as exc:
@@ -260,6 +247,9 @@ class _Session:
             self.client.close()
         if self.cluster is not None:
             self.cluster.close()
+        if self.dask_config is not None:
+            self.dask_config.__exit__(None, None, None)
+            self.dask_config = None
 
 
 def _hosts(client: Any) -> dict[str, dict]:
@@ -290,7 +280,9 @@ def run_grid(config: RunConfig, table: storage.Table, cases: Sequence[Case],
         hosts = _hosts(client)
         threads = sum(client.nthreads().values())
         info = {"scheduler": config.scheduler or "LocalCluster",
-                "workers": len(client.nthreads()), "threads": threads}
+                "workers": len(client.nthreads()), "threads": threads,
+                # False: daemonic workers, foreign solves in-process (not killable)
+                "isolated": all(h.get("isolated", False) for h in hosts.values())}
         update_last_run(table.out, hosts=hosts, dask=info)
         planner = Planner(tasks, case_refs(config, cases), est, config.warmup, threads,
                           config.chunk_s)

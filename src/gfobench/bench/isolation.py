@@ -27,7 +27,7 @@ import os
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -72,6 +72,34 @@ class HardLimits:
         return self.setup_s + (warmup + 1) * self.hard(setting)
 
 
+@dataclass(frozen=True)
+class IsolationSetup:
+    """How a process (a dask worker) builds its solvers and the children of the foreign
+    ones (``configure_isolation``; tests give a factory of their own and small limits)."""
+
+    factory: Factory = make_solver
+    limits: HardLimits = field(default_factory=HardLimits)
+
+
+_setup = IsolationSetup()
+
+
+def configure_isolation(factory: Factory, limits: HardLimits) -> None:
+    """Set this process's IsolationSetup (e.g. ``client.run(configure_isolation, ...)``)."""
+    global _setup
+    _setup = IsolationSetup(factory, limits)
+
+
+def isolation_setup() -> IsolationSetup:
+    return _setup
+
+
+def can_isolate() -> bool:
+    """This process may start children: dask's workers are daemonic unless configured not
+    to be (``distributed.worker.daemon: False``; ``DASK_DISTRIBUTED__WORKER__DAEMON=False``)."""
+    return not mp.current_process().daemon
+
+
 def _serve(conn: Connection, name: str, factory: Factory) -> None:
     """The worker: build, warm up, say ready, then answer requests until None."""
     warnings.simplefilter("ignore")  # the solvers' warnings: their statuses say it
@@ -85,10 +113,13 @@ def _serve(conn: Connection, name: str, factory: Factory) -> None:
     conn.send(("ready", os.getpid()))
     while (request := conn.recv()) is not None:
         if request[0] == "steps":  # a trajectory pass: a step, then wait for "next"
-            for out in local_steps(solver, *request[1:]):
-                conn.send(("step", out))
-                if conn.recv() != "next":
-                    break
+            try:
+                for out in local_steps(solver, *request[1:]):
+                    conn.send(("step", out))
+                    if conn.recv() != "next":
+                        break
+            except Exception as exc:  # the harness's fault, not a hang: said, not fatal
+                conn.send(("error", f"{type(exc).__name__}: {exc}"))
             continue
         problem, setting, warmup, reps = request
         problem.prepare()  # grasp data off the clock
@@ -239,20 +270,31 @@ class Worker:
                                 f"{waited:.1f} s: no answer within the hard limit {limit:.1f} "
                                 f"s (time limit {setting.time_limit:g} s)", waited)
                     break
+                if msg[0] == "error":  # the worker is alive: the next step goes on there
+                    self.busy = False
+                    yield _lost(self.name, start, Status.FAILED, f"harness error in the "
+                                f"worker: {msg[1]}", time.monotonic() - t0)
+                    break
                 out: StepOut = msg[1]
                 try:
                     yield out
                 except GeneratorExit:  # the consumer stops the pass (its time cap)
-                    self.conn.send("stop")
+                    self._send("stop")
                     self.busy = False
                     raise
-                start, x_prev = out.step + 1, out.x
-                self.conn.send("next")
+                start = out.step + 1
+                self._send("next")  # a worker dead by now shows at the next receive
                 limit = self.limits.hard(setting)
             else:
                 self.busy = False
                 return
             start, x_prev = start + 1, None  # after a kill or a death: the next step, cold
+
+    def _send(self, message: str) -> None:
+        try:
+            self.conn.send(message)  # type: ignore[union-attr]
+        except OSError:  # the worker is gone; the next receive (or request) says so
+            pass
 
     def _not_run(self, reps: Sequence[int], why: str, status: Status
                  ) -> Iterator[tuple[int, SolveResult]]:

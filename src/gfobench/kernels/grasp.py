@@ -50,6 +50,16 @@ def frame(n: np.ndarray, t: np.ndarray, R: np.ndarray) -> bool:
         if not (math.isfinite(t[0]) and math.isfinite(t[1]) and math.isfinite(t[2])):
             return False
         t0, t1, t2 = t[0], t[1], t[2]
+        # normalized first, as contact._unit does, so the test below is contact._validated's
+        scale = max(abs(t0), abs(t1), abs(t2))
+        if not scale > 0.0:
+            return False
+        if not (scale <= 1.0 and abs(t0 * t0 + t1 * t1 + t2 * t2 - 1.0) <= 4.5e-16):
+            t0, t1, t2 = t0 / scale, t1 / scale, t2 / scale
+            u = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
+            if scale * u < 1e-12:
+                return False
+            t0, t1, t2 = t0 / u, t1 / u, t2 / u
     d = t0 * n[0] + t1 * n[1] + t2 * n[2]
     t0, t1, t2 = t0 - d * n[0], t1 - d * n[1], t2 - d * n[2]
     r = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2)
