@@ -61,7 +61,8 @@ def gap_bound(problem: GraspProblem, x: np.ndarray) -> float:
     set {G x = G x} (phi is self-concordant): -lambda - log(1 - lambda) for lambda < 1,
     plus the first-order move of phi* from G x to f_o, |nu . (G x - f_o)|; inf otherwise or
     outside the open cones.  Unit-free (the decrement is affine
-    invariant; moment rows are divided by L for the pseudo-inverse)."""
+    invariant; moment rows are divided by L for the pseudo-inverse, whose range(R G) is
+    taken from R G's own singular values above RANK_RTOL)."""
     fl = flatten(problem)
     try:
         return float(kclaims.gap_bound(problem.G, _rows(problem), problem.wrench,
