@@ -227,9 +227,8 @@ class Solver(ABC):
     #: timed repetitions the benchmark runs at most (None: the grid's ``repeat``): fixed per
     #: algorithm, so the rows of a grid never depend on how long a solve took
     max_repeat: ClassVar[int | None] = None
-    #: True when the on-line solve runs inside a foreign library that can block past its
-    #: deadline (cvxpy, Clarabel, SCS, OSQP, proxsuite): a dask run isolates these solves
-    foreign: ClassVar[bool] = False
+    #: the on-line solve is in a foreign library that can block past its deadline (dask
+    foreign: ClassVar[bool] = False  # runs isolate it: bench/distributed.py)
 
     def __init__(self, **options: Any) -> None:
         declared = {o.name: o for o in self.declared_options()}
@@ -347,8 +346,7 @@ class Solver(ABC):
 
     def _back(self, out: RunOutput, u: Units, problem: GraspProblem) -> None:
         """``out`` from the twin's units into the problem's (in place); y (the twin's
-        null-space coordinates) is dropped: the problem's own V is not computed for it
-        (``problem.V.T @ (x - problem.x0)`` gives it)."""
+        null-space coordinates) is dropped (``problem.V.T @ (x - problem.x0)`` gives it)."""
         n = problem.n
         if out.x is not None and np.shape(out.x) == u.d.shape:
             out.x = np.asarray(out.x, float) * u.d
