@@ -43,23 +43,24 @@ def _rows(plan: TrajectoryPlan, tmp_path) -> list[dict]:
     return df.sort_values(["algorithm", "mode", "step"]).to_dict("records")
 
 
-def test_a_hung_step_is_killed_recorded_and_the_pass_stops_at_its_cap(tmp_path, test_solvers):
-    plan = _plan(tmp_path, cap_s=0.01)
-    p = Pass("hang", PERIOD, "warm")
+def _faulty_pass(tmp_path, name: str, mode: str, cap_s: float):
+    """One pass of the test solver ``name`` in its worker: (rows measured, pass, rows, plan)."""
+    plan = _plan(tmp_path, cap_s)
+    p = Pass(name, PERIOD, mode)
     with Isolation(hang_solver.factory, LIMITS) as iso:
         count = run_pass(plan, p, iso.steps, ReferenceCache())
-    rows = _rows(plan, tmp_path)
+    return count, p, _rows(plan, tmp_path), plan
+
+
+def test_a_hung_step_is_killed_recorded_and_the_pass_stops_at_its_cap(tmp_path, test_solvers):
+    count, p, rows, _ = _faulty_pass(tmp_path, "hang", "warm", cap_s=0.01)
     assert count == 1 and not p.done and len(rows) == 1
     assert rows[0]["status"] == "time_limit" and rows[0]["step"] == 0
     assert len(rows[0]["x"]) == 0 and math.isinf(rows[0]["objective"])
 
 
 def test_a_dead_worker_is_a_crashed_step_and_the_pass_goes_on(tmp_path, test_solvers):
-    plan = _plan(tmp_path, cap_s=600.0)
-    p = Pass("crash", PERIOD, "cold")
-    with Isolation(hang_solver.factory, LIMITS) as iso:
-        count = run_pass(plan, p, iso.steps, ReferenceCache())
-    rows = _rows(plan, tmp_path)
+    count, p, rows, plan = _faulty_pass(tmp_path, "crash", "cold", cap_s=600.0)
     n = len(plan.trajectory(PERIOD))
     assert count == n and p.done and [r["step"] for r in rows] == list(range(n))
     assert {r["status"] for r in rows} == {"crashed"}
