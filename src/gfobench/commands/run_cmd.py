@@ -38,7 +38,7 @@ def add_parser(subparsers) -> None:
                         "one is resumed only by a run of the same options and code")
     p.add_argument("--quick", action="store_true",
                    help="a small grid (1 problem per set and size, 3 repetitions, setting mid, "
-                        "short trajectory passes): under a minute")
+                        "short trajectory passes): a few minutes")
     p.add_argument("--rerun", action="store_true", help="measure again rows already stored")
     p.add_argument("--control-period", type=float, metavar="SECONDS",
                    help="Table I's control period along the trajectory (default 0.07, the "
