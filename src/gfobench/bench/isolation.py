@@ -138,8 +138,7 @@ def _aborted(name: str, status: Status, message: str, solve_s: float = math.nan
 
 def _lost(name: str, step: int, status: Status, message: str, waited: float) -> StepOut:
     """The row of a trajectory step that did not come back from its worker."""
-    return StepOut(step, False, 0.0, waited, None, 0, math.inf,
-                   _aborted(name, status, message, waited))
+    return StepOut(step, False, 0.0, waited, _aborted(name, status, message, waited))
 
 
 class Worker:

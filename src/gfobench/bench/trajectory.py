@@ -157,10 +157,7 @@ class StepOut:
     warm: bool  # started from the previous step's forces
     kinematics_s: float  # the contact kinematics (positions, normals, frames)
     step_s: float  # GraspController.step: grasp data and solve
-    x: np.ndarray | None
-    iterations: int
-    objective: float
-    result: SolveResult
+    result: SolveResult  # forces, status, iterations, phi (inf without forces)
 
 
 def local_steps(solver: Solver, setting: Setting, traj: Trajectory, mode: str, start: int,
@@ -183,8 +180,7 @@ def local_steps(solver: Solver, setting: Setting, traj: Trajectory, mode: str, s
             out = ctl.step(P, N, wrench, T)
             t2 = time.perf_counter()
         assert out.result is not None
-        yield StepOut(step, warm, t1 - t0, t2 - t1, out.x, out.iterations, out.objective,
-                      out.result)
+        yield StepOut(step, warm, t1 - t0, t2 - t1, out.result)
 
 
 #: runs a pass's steps: (algorithm, setting, trajectory, mode, start, x_prev) -> StepOuts
@@ -212,7 +208,7 @@ def run_pass(plan: TrajectoryPlan, p: Pass, steps: Stepper, refs: ReferenceCache
         for out in measured:
             if count == 0:  # the pass's clock starts at its first step (not the warm-up)
                 t_pass = time.perf_counter() - out.kinematics_s - out.step_s
-            step, x = out.step, out.x
+            step, x = out.step, out.result.x
             c = _check(refs, traj, step, out.result, s, reference_step(traj, step))
             normals = x[normal_index] if x is not None else np.full(len(normal_index),
                                                                     math.nan)
@@ -223,7 +219,8 @@ def run_pass(plan: TrajectoryPlan, p: Pass, steps: Stepper, refs: ReferenceCache
                 "solve_s": float(out.step_s), "latency_s": float(out.kinematics_s + out.step_s),
                 "deadline_miss": bool(out.kinematics_s + out.step_s > p.period_s),
                 "status": str(c.status), "verified": bool(c.verified),
-                "iterations": int(out.iterations), "objective": float(out.objective),
+                "iterations": int(out.result.iterations),
+                "objective": float(out.result.objective),
                 "gap": float(c.gap), "warm": out.warm,
                 "normal_forces": [float(v) for v in normals],
                 "x": [] if x is None else [float(v) for v in x],
