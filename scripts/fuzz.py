@@ -11,8 +11,10 @@ Usage::
 - grasps: ``gfobench.problems.fuzz.fuzz_grasps`` (categories in its docstring), grasp i
   of category i % 11, deterministic per (seed, i);
 - every solve runs in a worker process under a watchdog (``gfobench.reliability.pool``):
-  a solve still running after ``--kill-after`` seconds is killed and recorded as ``hang``,
-  its worker restarted; a solve over 2 s wall counts as a hang in the table either way;
+  a solve still running at 1.2 time-limit + 5 ms is stopped by its worker's alarm and
+  recorded as ``stopped`` (``--no-stop-late``: not), one still running after
+  ``--kill-after`` seconds is killed and recorded as ``hang``, its worker restarted; a
+  solve over 2 s wall counts as a hang in the table either way;
 - every result is judged by ``gfobench.reliability.judge`` (balance relative to the
   wrench, strict cone membership relative to the force scale, the gap in phi to
   ``gfobench.reference_optimum`` for max-det algorithms; verdicts ``verified``, ``false
@@ -56,6 +58,9 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--kill-after", type=float, default=20.0,
                     help="a solve running this long is killed as a hang [s] (default 20)")
     ap.add_argument("--out", type=Path, default=Path("results/fuzz"))
+    ap.add_argument("--no-stop-late", dest="stop_late", action="store_false",
+                    help="no worker alarm: a late solve runs on until --kill-after (default: "
+                         "stopped at 1.2 time-limit + 5 ms, verdict 'stopped')")
     return ap.parse_args(argv)
 
 
@@ -92,7 +97,8 @@ def main(argv: list[str] | None = None) -> int:
     indices = range(args.start, args.start + args.count)
     rows: list[dict] = []
     t0 = time.monotonic()
-    pool = FuzzPool(args.seed, algorithms, args.time_limit, args.workers, args.kill_after)
+    pool = FuzzPool(args.seed, algorithms, args.time_limit, args.workers, args.kill_after,
+                    stop_late=args.stop_late)
 
     def progress(done: int) -> None:
         if done % 50 == 0 or done == args.count:
@@ -124,7 +130,8 @@ def main(argv: list[str] | None = None) -> int:
     (args.out / "run.json").write_text(json.dumps({
         "count": args.count, "start": args.start, "seed": args.seed,
         "algorithms": algorithms, "time_limit": args.time_limit, "workers": args.workers,
-        "kill_after": args.kill_after, "elapsed_s": elapsed, "rows": len(rows),
+        "kill_after": args.kill_after, "stop_late": args.stop_late, "elapsed_s": elapsed,
+        "rows": len(rows),
         "worker_restarts": pool.restarts, "command": " ".join(sys.argv),
         "git_commit": _git_commit()}, indent=1))
     print(text + "\n")

@@ -27,7 +27,7 @@ if str(SRC) not in sys.path:
 
 from gfobench.reliability import markdown, summarize, worst  # noqa: E402
 
-SHARED = ("seed", "algorithms", "time_limit", "kill_after")
+SHARED = ("seed", "algorithms", "time_limit", "kill_after", "stop_late")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -138,8 +138,8 @@ def test_a_killed_client_resumes_with_another_number_of_workers(tmp_path, cluste
 def test_a_foreign_solve_that_hangs_on_a_dask_worker_is_killed_and_recorded(
         tmp_path, monkeypatch):
     """A foreign algorithm's solves run in a child of the dask worker (the cluster's workers
-    are not daemonic): a hang is killed at the hard limit, its rows are ``time_limit``, the
-    other algorithms' rows are measured and the run ends."""
+    are not daemonic): a hang is stopped by the alarm at 1.2 T + 5 ms, its rows are
+    ``time_limit``, the other algorithms' rows are measured and the run ends."""
     import dask
 
     from gfobench import algorithms
@@ -175,5 +175,5 @@ def test_a_foreign_solve_that_hangs_on_a_dask_worker_is_killed_and_recorded(
         cfg, cases, algs)
     hung = df[df["algorithm"] == "hang"]
     assert set(hung["status"]) == {"time_limit"}
-    assert hung["message"].str.startswith(("killed after", "not run")).all()
+    assert hung["message"].str.startswith(("stopped by the worker's alarm", "not run")).all()
     assert set(df[df["algorithm"] == "htl"]["status"]) == {"optimal"}

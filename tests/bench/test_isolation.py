@@ -14,8 +14,11 @@ from gfobench.bench.measure import ReferenceCache
 from gfobench.bench.schema import RESULTS
 from oracles import hang_solver
 
-#: small hard limits (no timing is asserted: only what a kill leaves behind)
-LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0)
+#: small hard limits (no timing is asserted: only what a kill leaves behind), the workers'
+#: alarm off: these tests are of the parent's kill behind it
+LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0, alarm=False)
+#: hard limits far past the alarm: a late solve is the alarm's to stop
+ROOMY = HardLimits(floor_s=60.0, factor=5.0, setup_s=120.0)
 
 
 @pytest.fixture
@@ -23,14 +26,17 @@ def test_solvers(monkeypatch):
     """"hang" and "crash" registered in this process (the workers build them by factory)."""
     monkeypatch.setitem(algorithms._REGISTRY, "hang", "oracles.hang_solver:HangSolver")
     monkeypatch.setitem(algorithms._REGISTRY, "crash", "oracles.hang_solver:CrashSolver")
+    monkeypatch.setitem(algorithms._REGISTRY, "spin", "oracles.hang_solver:SpinSolver")
 
 
-def _run(tmp_path, algs: tuple[str, ...], warmup: int = 0) -> tuple[pd.DataFrame, set]:
+def _run(tmp_path, algs: tuple[str, ...], warmup: int = 0, limits: HardLimits = LIMITS,
+         cap: float | None = None) -> tuple[pd.DataFrame, set]:
     cfg = RunConfig(out=str(tmp_path), sets=("random",), fingers=(3,), count=1,
-                    algorithms=algs, repeat=2, settings=("mid",), warmup=warmup)
+                    algorithms=algs, repeat=2, settings=("mid",), warmup=warmup,
+                    time_limit_cap=cap)
     cases = grid.build_cases(cfg)
     table = storage.Table(tmp_path, RESULTS)
-    with Isolation(hang_solver.factory, LIMITS) as isolation:
+    with Isolation(hang_solver.factory, limits) as isolation:
         grid.run_grid(cfg, table, cases, algs, {}, ReferenceCache(), isolation=isolation)
     table.flush()
     return storage.read_table(tmp_path, RESULTS), grid.grid_keys(cfg, cases, algs)
@@ -48,6 +54,21 @@ def test_a_hung_solve_is_killed_and_every_row_is_kept(tmp_path, test_solvers):
     assert hung["message"].iloc[0].startswith("killed after")
     assert "no answer within the hard limit" in hung["message"].iloc[0]
     assert hung["message"].iloc[1] == "not run: repetition 0 was killed"
+    htl = df[df["algorithm"] == "htl"]
+    assert list(htl["status"]) == ["optimal", "optimal"] and htl["verified"].all()
+
+
+@pytest.mark.parametrize("late", ["hang", "spin"])
+def test_a_late_solve_is_stopped_by_the_alarm_at_its_contract(tmp_path, test_solvers, late):
+    """T = 0.2 s: the worker's alarm ends a solve still running at 1.2 T + 5 ms = 245 ms,
+    a sleep or a C call holding the GIL alike, long before the parent's hard limit (60 s)."""
+    df, keys = _run(tmp_path, (late, "htl"), limits=ROOMY, cap=0.2)
+    assert _keys(df) == keys
+    stopped = df[df["algorithm"] == late].sort_values("repetition")
+    assert list(stopped["status"]) == ["time_limit", "time_limit"]
+    assert stopped["message"].iloc[0].startswith("stopped by the worker's alarm at 245 ms")
+    assert stopped["solve_s"].iloc[0] == pytest.approx(0.245)
+    assert stopped["message"].iloc[1] == "not run: repetition 0 was stopped"
     htl = df[df["algorithm"] == "htl"]
     assert list(htl["status"]) == ["optimal", "optimal"] and htl["verified"].all()
 

@@ -19,7 +19,7 @@ from gfobench.bench.trajectory import Pass, TrajectoryPlan, in_process, run_pass
 from gfobench.problems.trajectory import Trajectory
 from oracles import hang_solver
 
-LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0)  # for the hang and the crash
+LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0, alarm=False)  # the parent's kill
 ROOMY = HardLimits(floor_s=30.0, factor=5.0, setup_s=120.0)  # no kill on a loaded machine
 PERIOD = 0.1  # s: a short trajectory (0.3 s: 4 steps)
 
@@ -57,6 +57,21 @@ def test_a_hung_step_is_killed_recorded_and_the_pass_stops_at_its_cap(tmp_path, 
     assert count == 1 and not p.done and len(rows) == 1
     assert rows[0]["status"] == "time_limit" and rows[0]["step"] == 0
     assert len(rows[0]["x"]) == 0 and math.isinf(rows[0]["objective"])
+
+
+def test_a_late_step_is_stopped_by_the_alarm_and_the_pass_goes_on(tmp_path, test_solvers):
+    """T = 1 s: the worker's alarm ends a step still running at 1.2 T + 5 ms, long before
+    the parent's hard limit (30 s); each step is a time_limit row at the alarm's time."""
+    plan = _plan(tmp_path, cap_s=600.0)
+    p = Pass("hang", PERIOD, "cold")
+    with Isolation(hang_solver.factory, ROOMY) as iso:
+        count = run_pass(plan, p, iso.steps, ReferenceCache())
+        restarts = iso.worker.restarts if iso.worker else -1
+    rows = _rows(plan, tmp_path)
+    n = len(plan.trajectory(PERIOD))
+    assert count == n and p.done and [r["step"] for r in rows] == list(range(n))
+    assert {r["status"] for r in rows} == {"time_limit"} and restarts == 0  # died, not killed
+    assert all(r["solve_s"] == pytest.approx(1.205) for r in rows)  # the alarm's time
 
 
 def test_a_dead_worker_is_a_crashed_step_and_the_pass_goes_on(tmp_path, test_solvers):

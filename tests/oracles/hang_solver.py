@@ -1,6 +1,7 @@
 """A solver that hangs inside one call (as proxsuite has been seen to) and one that kills its
 process, for the watchdog tests: ``factory("hang")`` sleeps far past any time limit,
-``factory("crash")`` calls ``os._exit(3)``, other names are the registered algorithms.
+``factory("spin")`` computes in one C call holding the GIL (no Python signal handler could
+run), ``factory("crash")`` calls ``os._exit(3)``, other names are the registered algorithms.
 Module level, so a spawned worker can unpickle ``factory`` by name."""
 
 from __future__ import annotations
@@ -37,6 +38,16 @@ class HangSolver(Solver):
         return RunOutput(Status.FAILED, message="woke up")
 
 
+class SpinSolver(HangSolver):
+    name = "spin"
+    description = "one long C call holding the GIL (only on real grasps)"
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        if _real(problem):
+            sum(range(10**12))  # builtin sum over a range: minutes in C, GIL held
+        return RunOutput(Status.FAILED, message="done spinning")
+
+
 class CrashSolver(HangSolver):
     name = "crash"
     description = "ends its process with exit code 3 (only on real grasps)"
@@ -52,4 +63,6 @@ def factory(name: str) -> Any:
         return HangSolver(record=False)
     if name == "crash":
         return CrashSolver(record=False)
+    if name == "spin":
+        return SpinSolver(record=False)
     return make_solver(name)

@@ -190,7 +190,9 @@ def test_a_bounded_fuzz_sample_through_the_watchdog_and_the_judge(capsys):
 
 
 def test_the_watchdog_kills_a_hanging_solve_records_it_and_goes_on():
-    pool, df = _run(3, ("liu-li", "hang", "htl"), kill_after=1.0, factory=hang_solver.factory)
+    """The watchdog behind the alarm (off here: it would stop the hang first)."""
+    pool, df = _run(3, ("liu-li", "hang", "htl"), kill_after=1.0, factory=hang_solver.factory,
+                    stop_late=False)
     _check_structure(df, 3, ("liu-li", "hang", "htl"))
     assert pool.restarts == 3
     hung = df[df["algorithm"] == "hang"]
@@ -200,6 +202,20 @@ def test_the_watchdog_kills_a_hanging_solve_records_it_and_goes_on():
     rest = df[df["algorithm"] != "hang"]
     assert not rest["verdict"].isin(["hang", "crashed"]).any()
     assert rest["reference"].eq(df["reference"].iloc[0]).any()  # the reference was kept
+
+
+def test_the_alarm_stops_a_late_solve_at_its_contract():
+    """T = 1 s: a solve still running at 1.2 T + 5 ms ends its worker (the watchdog, at
+    60 s, never acts); the row is ``stopped``, not late, and the grasp's others go on."""
+    algs = ("liu-li", "spin", "htl")
+    pool, df = _run(2, algs, kill_after=60.0, factory=hang_solver.factory)
+    _check_structure(df, 2, algs)
+    late = df[df["algorithm"] == "spin"]
+    assert (late["verdict"] == "stopped").all() and not late["hang"].any()
+    assert late["message"].str.startswith("stopped by the worker's alarm at 1205 ms").all()
+    table = summarize(df, by_category=False).set_index("algorithm")
+    assert table.loc["spin", "stopped"] == 2 and table.loc["spin", "late"] == 0
+    assert not df[df["algorithm"] != "spin"]["verdict"].isin(["stopped", "crashed"]).any()
 
 
 @pytest.mark.slow

@@ -19,6 +19,7 @@ import math
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any, ClassVar
@@ -169,6 +170,27 @@ class SolveResult:
         return self.status in (Status.OPTIMAL, Status.FEASIBLE)
 
 
+LATE_FACTOR = 1.2  # a solve with time limit T returns within LATE_FACTOR T + LATE_SLACK_S
+LATE_SLACK_S = 0.005
+
+
+def contract_s(time_limit: float) -> float:
+    """The wall time a solve with ``time_limit`` T may take (issue 10): 1.2 T + 5 ms."""
+    return LATE_FACTOR * time_limit + LATE_SLACK_S
+
+
+#: put around every on-line part (``run``) that has a time limit, in this process: a
+#: context-manager factory of the time limit (bench/alarm.py sets it in worker processes)
+OnlineGuard = Callable[[float], AbstractContextManager[Any]]
+_online_guard: OnlineGuard | None = None
+
+
+def set_online_guard(guard: OnlineGuard | None) -> None:
+    """Wrap every timed ``run`` with a time limit in ``guard(time_limit)`` (None: none)."""
+    global _online_guard
+    _online_guard = guard
+
+
 class Deadline:
     """A wall-clock limit an iterative algorithm polls between iterations."""
 
@@ -299,14 +321,17 @@ class Solver(ABC):
         tol = self.default_tol if tol is None else float(tol)
         max_iter = self.default_max_iter if max_iter is None else int(max_iter)
         twin, units = (problem, None) if self.scales_itself else nondimensional(problem)
+        guard = nullcontext() if _online_guard is None or time_limit is None else (
+            _online_guard(time_limit))
         t0 = time.perf_counter()
         try:
             offline = self.setup(twin)
-            t1 = time.perf_counter()
             x_start = units.to_twin(start) if units is not None else start
-            out = self.run(twin, offline, start=x_start, tol=tol, max_iter=max_iter,
-                           deadline=Deadline(time_limit))
-            t2 = time.perf_counter()
+            with guard:
+                t1 = time.perf_counter()
+                out = self.run(twin, offline, start=x_start, tol=tol, max_iter=max_iter,
+                               deadline=Deadline(time_limit))
+                t2 = time.perf_counter()
         except Exception as exc:  # numerical trouble is a status, not a crash
             t2 = time.perf_counter()
             return self._result(Status.FAILED, None, tol,

@@ -10,7 +10,10 @@ repetition, each ``SolveResult`` sent as soon as it is measured; the next timed 
 the parent has checked it, so no check runs beside a timed solve.  Timing stays in the
 child (the harness's clock); the parent keeps references, checks and rows.
 
-The parent waits for each result at most ``HardLimits.hard(setting)``; for the first
+In the worker every timed solve runs under its alarm (bench/alarm.py): a solve still
+running at ``1.2 T + 5 ms`` (T the setting's time limit) ends the worker at once, and the
+parent records a ``time_limit`` result saying it was stopped there.  Behind the alarm, the
+parent waits for each result at most ``HardLimits.hard(setting)``; for the first
 result of a request also the warm-up solves and ``setup_s`` for the off-line setup (a cvxpy
 compilation).  On overrun the worker is killed (SIGKILL): that repetition is a
 ``time_limit`` result saying so, the task's remaining repetitions are ``time_limit``
@@ -32,7 +35,8 @@ from multiprocessing.connection import Connection
 from typing import Any
 
 from gfobench import algorithms
-from gfobench.algorithms.base import Solver, SolveResult, Status
+from gfobench.algorithms.base import Solver, SolveResult, Status, contract_s
+from gfobench.bench import alarm
 from gfobench.bench.measure import measure
 from gfobench.bench.settings import Setting
 from gfobench.bench.trajectory import StepOut, local_steps
@@ -62,6 +66,7 @@ class HardLimits:
     factor: float = HARD_FACTOR
     setup_s: float = SETUP_S
     startup_s: float = STARTUP_S
+    alarm: bool = True  # the workers' alarm at 1.2 T + 5 ms (tests of the kill turn it off)
 
     def hard(self, setting: Setting) -> float:
         """Seconds one timed solve may take before its worker is killed."""
@@ -100,7 +105,7 @@ def can_isolate() -> bool:
     return not mp.current_process().daemon
 
 
-def _serve(conn: Connection, name: str, factory: Factory) -> None:
+def _serve(conn: Connection, name: str, factory: Factory, stop_late: bool = True) -> None:
     """The worker: build, warm up, say ready, then answer requests until None."""
     warnings.simplefilter("ignore")  # the solvers' warnings: their statuses say it
     from gfobench.problems.paper import example1
@@ -110,6 +115,8 @@ def _serve(conn: Connection, name: str, factory: Factory) -> None:
     limit_threads()
     solver.solve(example1(), time_limit=1.0)
     limit_threads()  # again: the first solve loads the conic solvers' OpenMP
+    if stop_late:
+        alarm.install()  # from now on a solve past 1.2 T + 5 ms ends this process
     conn.send(("ready", os.getpid()))
     while (request := conn.recv()) is not None:
         if request[0] == "steps":  # a trajectory pass: a step, then wait for "next"
@@ -158,7 +165,8 @@ class Worker:
         for var in THREAD_VARS:
             os.environ.setdefault(var, "1")
         parent, child = self.ctx.Pipe()
-        self.process = self.ctx.Process(target=_serve, args=(child, self.name, self.factory),
+        self.process = self.ctx.Process(target=_serve, args=(child, self.name, self.factory,
+                                              self.limits.alarm),
                                         daemon=True, name=f"gfobench-{self.name}")
         self.process.start()
         child.close()
@@ -189,6 +197,15 @@ class Worker:
             return f"worker not ready after {self.limits.startup_s:.0f} s (killed)"
         return ""
 
+    def _death(self, setting: Setting) -> tuple[Status, str]:
+        """Why the worker is gone: its alarm stopped a late solve (``time_limit``, the
+        message saying so) or it died (``crashed``, with its exit code)."""
+        if self.process is not None:
+            self.process.join(5)
+            if alarm.stopped(self.process.exitcode):
+                return Status.TIME_LIMIT, alarm.stop_message(setting.time_limit)
+        return Status.CRASHED, self._exit_code()
+
     def _exit_code(self) -> str:
         if self.process is None:
             return "no process"
@@ -217,9 +234,14 @@ class Worker:
                     self.conn.send("next")
                 msg = self._receive(limit)
             except (EOFError, OSError):
-                code = self._exit_code()
+                status, why = self._death(setting)
                 self.kill()
-                yield r, _aborted(self.name, Status.CRASHED, f"worker died ({code}) during "
+                if status is Status.TIME_LIMIT:
+                    yield r, _aborted(self.name, status, why, contract_s(setting.time_limit))
+                    yield from self._not_run(reps[i + 1:], f"repetition {r} was stopped",
+                                             status)
+                    return
+                yield r, _aborted(self.name, status, f"worker died ({why}) during "
                                   f"repetition {r}", time.monotonic() - t0)
                 yield from self._not_run(reps[i + 1:], f"the worker died in repetition {r}",
                                          Status.CRASHED)
@@ -257,10 +279,14 @@ class Worker:
                 try:
                     msg = self._receive(limit)
                 except (EOFError, OSError):
-                    code = self._exit_code()
+                    status, why = self._death(setting)
                     self.kill()
-                    yield _lost(self.name, start, Status.CRASHED, f"worker died ({code}) "
-                                f"during step {start}", time.monotonic() - t0)
+                    if status is Status.TIME_LIMIT:
+                        yield _lost(self.name, start, status, why,
+                                    contract_s(setting.time_limit))
+                    else:
+                        yield _lost(self.name, start, status, f"worker died ({why}) during "
+                                    f"step {start}", time.monotonic() - t0)
                     break
                 if msg is None:
                     waited = time.monotonic() - t0

@@ -53,7 +53,7 @@ GAP_REL = 1e-6
 HANG_S = 2.0  # a solve longer than this (wall) is a hang
 VERDICTS = ("verified", "verified feasible", "false optimal", "false feasible",
             "beats reference", "unconfirmed", "false infeasible", "infeasible",
-            "infeasible (own cones)", "other", "hang", "crashed", "exception")
+            "infeasible (own cones)", "other", "hang", "stopped", "crashed", "exception")
 
 
 @dataclass(frozen=True)
@@ -229,7 +229,8 @@ def reference_fields(ref: ReferenceInfo) -> dict[str, Any]:
 
 
 def failure_row(status: str, message: str, wall_s: float) -> dict[str, Any]:
-    """A solve that never returned a result: hang (killed), crashed or exception."""
+    """A solve that never returned a result: hang (killed), stopped (by the worker's alarm
+    at 1.2 T + 5 ms), crashed or exception."""
     return {"status": status, "message": message[:300], "wall_s": wall_s, "hang": True
             if status == "hang" else wall_s > HANG_S, "verdict": status, "failed": "",
             "excess": math.nan}

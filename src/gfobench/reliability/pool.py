@@ -7,7 +7,10 @@ hard limit (``kill_after`` for a solve, ``reference_kill_after`` for the referen
 worker killed and restarted: the solve is recorded as ``hang`` (a died worker: ``crashed``),
 the reference as "no reference", and the grasp's remaining algorithms go to the next free
 worker.  So a foreign solver hanging inside one call costs at most ``kill_after`` seconds
-and never a row.
+and never a row.  With ``stop_late`` (the default) each worker also runs its solves under
+the alarm of bench/alarm.py: a solve still running at ``1.2 T + 5 ms`` ends the worker at
+once and is recorded as ``stopped`` (the contract of issue 10: every solve returns in time
+or is stopped), the watchdog staying behind it for the rest.
 
 Workers import every solver, limit every BLAS/OpenMP pool to one thread
 (``gfobench.threads.limit_threads``, after the solvers and their libraries are loaded) and
@@ -31,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from gfobench.algorithms import get as get_solver
+from gfobench.bench import alarm
 from gfobench.problems.contact import Contact
 from gfobench.problems.fuzz import fuzz_grasp
 from gfobench.problems.paper import example1
@@ -90,7 +94,7 @@ def make_solver(name: str) -> Any:
 
 
 def _worker(conn: Connection, seed: int, algorithms: Sequence[str],
-            time_limit: float | None, factory: Callable[[str], Any]) -> None:
+            time_limit: float | None, factory: Callable[[str], Any], stop_late: bool) -> None:
     """A worker process: warm up, then run tasks until it receives None."""
     warnings.simplefilter("ignore")  # cvxpy's and the solvers' warnings: the rows say it
     solvers = {a: factory(a) for a in algorithms}
@@ -101,6 +105,8 @@ def _worker(conn: Connection, seed: int, algorithms: Sequence[str],
         for s in solvers.values():
             s.solve(warm, time_limit=time_limit)
     limit_threads()  # again: the warm-up loaded the conic solvers' OpenMP
+    if stop_late:
+        alarm.install()  # a solve past 1.2 T + 5 ms ends this worker: "stopped"
     conn.send(("ready", os.getpid()))
     while (task := conn.recv()) is not None:
         index, algs, ref = task
@@ -108,7 +114,8 @@ def _worker(conn: Connection, seed: int, algorithms: Sequence[str],
         base = grasp_fields(index, category, problem) | {"seed": seed, "time_limit": time_limit}
         if ref is None:
             conn.send(("begin", "reference"))
-            ref = reference_info(problem)
+            with alarm.paused():  # the reference has its own watchdog limit
+                ref = reference_info(problem)
             conn.send(("reference", ref))
         for a in algs:
             conn.send(("begin", a))
@@ -138,11 +145,12 @@ class FuzzPool:
     def __init__(self, seed: int, algorithms: Sequence[str], time_limit: float | None,
                  workers: int, kill_after: float = KILL_AFTER,
                  reference_kill_after: float = REFERENCE_KILL_AFTER,
-                 factory: Callable[[str], Any] = make_solver) -> None:
+                 factory: Callable[[str], Any] = make_solver, stop_late: bool = True) -> None:
         """``factory(name)`` builds a solver in a worker (a module-level function: it is
-        pickled by name); the default builds the registered algorithm."""
+        pickled by name); the default builds the registered algorithm.  ``stop_late``: the
+        workers' alarm stops a solve at ``1.2 T + 5 ms`` (module docstring)."""
         self.seed, self.algorithms, self.time_limit = seed, tuple(algorithms), time_limit
-        self.factory = factory
+        self.factory, self.stop_late = factory, stop_late
         self.kill_after, self.reference_kill_after = kill_after, reference_kill_after
         self.ctx = mp.get_context("spawn")
         for var in THREAD_VARS:
@@ -156,7 +164,8 @@ class FuzzPool:
         parent, child = self.ctx.Pipe()
         slot.process = self.ctx.Process(target=_worker, daemon=True,
                                         args=(child, self.seed, self.algorithms,
-                                              self.time_limit, self.factory))
+                                              self.time_limit, self.factory,
+                                              self.stop_late))
         slot.process.start()
         child.close()
         slot.conn, slot.ready, slot.started, slot.task = parent, False, time.monotonic(), None
@@ -178,6 +187,10 @@ class FuzzPool:
         assert slot.task is not None
         index, algs, _ = slot.task
         elapsed = time.monotonic() - slot.phase_start
+        message = f"{status}: no answer after {elapsed:.1f} s"
+        if status == "stopped":
+            assert self.time_limit is not None
+            message = alarm.stop_message(self.time_limit)
         rows: list[dict[str, Any]] = []
         ref = slot.ref
         rest = [a for a in algs if a not in slot.done_algs]
@@ -191,8 +204,7 @@ class FuzzPool:
             rows.append(grasp_fields(index, category, problem)
                         | {"seed": self.seed, "time_limit": self.time_limit,
                            "algorithm": phase} | reference_fields(ref)
-                        | failure_row(status, f"{status}: no answer after {elapsed:.1f} s",
-                                      elapsed))
+                        | failure_row(status, message, elapsed))
             rest = [a for a in rest if a != phase]
         if rest:
             pending.appendleft((index, tuple(rest), ref))
@@ -208,7 +220,10 @@ class FuzzPool:
             if slot.task is None:
                 self._kill(slot)
                 return []
-            return self._abort(slot, "crashed", pending)
+            slot.process.join(5)
+            late = (self.stop_late and self.time_limit is not None and slot.phase not in
+                    ("", "reference") and alarm.stopped(slot.process.exitcode))
+            return self._abort(slot, "stopped" if late else "crashed", pending)
         kind = msg[0]
         if kind == "ready":
             slot.ready = True

@@ -8,6 +8,8 @@ from typing import Any
 
 import pandas as pd
 
+from gfobench.algorithms.base import contract_s
+
 #: columns of the table: name -> what it counts (over the rows of one algorithm/category)
 COLUMNS = {
     "grasps": "solves",
@@ -26,9 +28,10 @@ COLUMNS = {
     "other": "max_iter, time_limit, singular, failed",
     "hangs": "wall time > 2 s",
     "killed": "killed by the watchdog",
+    "stopped": "stopped by the worker's alarm at 1.2 time_limit + 5 ms",
     "crashed": "worker died",
     "exceptions": "gfobench solve raised",
-    "late": "wall > 1.2 time_limit + 5 ms",
+    "late": "wall > 1.2 time_limit + 5 ms and not stopped there",
 }
 
 
@@ -52,7 +55,7 @@ def _percent(hit: pd.Series, of: pd.Series) -> float:
 def _counts(g: pd.DataFrame) -> dict[str, float]:
     v = g["verdict"]
     limit = pd.to_numeric(g["time_limit"], errors="coerce")
-    late = g["wall_s"] > 1.2 * limit + 0.005
+    late = (g["wall_s"] > contract_s(limit)) & (v != "stopped")
     feasible = g["reference"] == "optimum"
     hard = feasible & (pd.to_numeric(g["cond_GGt"], errors="coerce") <= HARD_COND)
     solved = v.isin(["verified", "verified feasible"])
@@ -74,6 +77,7 @@ def _counts(g: pd.DataFrame) -> dict[str, float]:
         "other": int((v == "other").sum()),
         "hangs": int(g["hang"].eq(True).sum()),
         "killed": int((v == "hang").sum()),
+        "stopped": int((v == "stopped").sum()),
         "crashed": int((v == "crashed").sum()),
         "exceptions": int((v == "exception").sum()),
         "late": int(late.sum()),

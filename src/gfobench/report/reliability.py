@@ -12,7 +12,7 @@ from gfobench.reliability.table import markdown, summarize
 
 #: columns of the report's table (the run's own table.md has every column, per category)
 SHOWN = ("grasps", "hard", "hard_solved_%", "solved_%", "verified", "false_opt",
-         "false_inf", "infeasible", "other", "killed", "crashed", "late")
+         "false_inf", "infeasible", "other", "killed", "stopped", "crashed", "late")
 
 
 def _rows(run: Path) -> pd.DataFrame | None:
@@ -59,7 +59,9 @@ def reliability_section(out: Path | None) -> str:
             "independently (`gfobench.reliability.judge`): balance relative to the wrench, "
             "cones relative to the forces, gap to a checked reference optimum.  "
             f"**False claims (optimal or feasible): {false}.**  `hard`: grasps with an "
-            "optimum and cond(G G^T) <= 1e8; `late`: wall time > 1.2 x the limit + 5 ms.  "
+            "optimum and cond(G G^T) <= 1e8; `killed`: by the watchdog (a hang); `stopped`: "
+            "by the worker's alarm at 1.2 x the limit + 5 ms (runs since the alarm); `late`: "
+            "wall time > 1.2 x the limit + 5 ms and not stopped there.  "
             f"Per category: [{run.name}/table.md]({run.name}/table.md); worst cases: "
             f"[{run.name}/worst.md]({run.name}/worst.md).",
             "",

@@ -1,0 +1,74 @@
+"""The workers' alarm: a timed solve still running at ``1.2 T + 5 ms`` ends its process.
+
+A foreign solver can block inside one C call past its time limit (proxsuite has no time
+limit; cvxpy and SCS overshoot on a loaded machine).  In a worker process made for it (the
+grid's and the trajectory's workers, bench/isolation.py; the fuzz's, reliability/pool.py),
+``install()`` puts an alarm around every on-line solve with a time limit T
+(``algorithms.base.set_online_guard``): ``ITIMER_REAL`` armed at ``contract_s(T)`` when
+``run`` starts, disarmed when it returns, with SIGALRM at its default action.  The kernel
+then ends the process at the contract's time whatever the process is doing (no Python
+handler has to run, so a call that holds the GIL is stopped too).  The parent reads the exit
+code ``-SIGALRM`` (``stopped``) as "stopped at its time limit": a ``time_limit`` result
+saying so, and a fresh worker for the next solve.  So every solve in ``gfobench run``
+returns within ``1.2 T + 5 ms`` of its own clock or is stopped there and recorded.
+
+Never installed in a process that is not a dedicated worker (the CLI, a dask worker, a
+user's program): SIGALRM would end it.  A solve inside a solve (an algorithm calling
+another solver) keeps the outer alarm.
+"""
+
+from __future__ import annotations
+
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+from gfobench.algorithms import base
+from gfobench.algorithms.base import contract_s, set_online_guard
+
+AVAILABLE = hasattr(signal, "setitimer")  # POSIX; elsewhere only the parent's hard limit
+
+
+@contextmanager
+def alarm(time_limit: float) -> Iterator[None]:
+    """SIGALRM (default action: terminate) ``contract_s(time_limit)`` seconds from now,
+    unless this block ends first or an outer alarm is already armed."""
+    if signal.getitimer(signal.ITIMER_REAL)[0] > 0.0:  # the outer solve's alarm holds
+        yield
+        return
+    signal.setitimer(signal.ITIMER_REAL, contract_s(time_limit))
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+
+
+def install() -> bool:
+    """Arm the alarm around every timed solve of this (worker) process; False where the
+    platform has no interval timer."""
+    if not AVAILABLE:
+        return False
+    signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    set_online_guard(alarm)
+    return True
+
+
+@contextmanager
+def paused() -> Iterator[None]:
+    """No alarm in this block (a reference computation's own solves are not under test)."""
+    guard = base._online_guard
+    set_online_guard(None)
+    try:
+        yield
+    finally:
+        set_online_guard(guard)
+
+
+def stopped(exitcode: int | None) -> bool:
+    """A worker's exit code says its alarm stopped a solve."""
+    return AVAILABLE and exitcode == -signal.SIGALRM
+
+
+def stop_message(time_limit: float) -> str:
+    return (f"stopped by the worker's alarm at {1e3 * contract_s(time_limit):.0f} ms "
+            f"(1.2 T + 5 ms, time limit T = {time_limit:g} s): the solver had not returned")
