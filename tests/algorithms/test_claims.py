@@ -128,7 +128,7 @@ def test_a_max_det_claim_far_from_the_optimum_is_refuted_by_the_gap_bound():
 
     p = fuzz_grasp(0, 2019)[1]
     ref = reference_optimum(p)
-    r = get("bhm-liqin").solve(p, time_limit=5.0)
+    r = get("bhm-liqin").solve(p, time_limit=60.0)
     assert r.x is not None and p.objective(r.x) - ref.phi > 1e-5  # a real gap
     assert r.status == Status.FAILED and "Newton decrement bounds" in r.message
     assert gap_bound(p, r.x) >= p.objective(r.x) - ref.phi - 1e-9

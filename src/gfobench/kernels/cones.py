@@ -7,6 +7,9 @@ w = (x_t1, x_t2[, c x_tau]) (FPC: Q_i = [x_n]); det Q_i = a^(s-2) (a^2 - |w|^2),
 a - |w|, a (s - 2 times), a + |w|.  Q-space rows are (w rows..., a row).
 
 Outputs go into caller-provided arrays (their leading n_i or s entries); nothing allocates.
+The small closed forms are inlined into their callers (``inline="always"``): a call on a
+slice of a caller's array then costs no array view (measured: ~15 ns a slice, a third of a
+certificate check on three contacts).
 """
 
 from __future__ import annotations
@@ -20,13 +23,13 @@ FPC, PCWF, SFCE = 0, 1, 2
 MODEL_CODE = {"FPC": FPC, "PCWF": PCWF, "SFCE": SFCE}
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def size(model):
     """n_i, also the block size s."""
     return 1 if model == FPC else (3 if model == PCWF else 4)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def arrow(model, mu, c, x):
     """(a, w0, w1, w2) of the block (w2 = 0 for PCWF; FPC: a = x_n, w = 0)."""
     if model == FPC:
@@ -35,7 +38,7 @@ def arrow(model, mu, c, x):
     return mu * x[2], x[0], x[1], w2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def logdet(model, mu, c, x):
     """log det Q_i(x_i), or -inf outside the open cone."""
     a, w0, w1, w2 = arrow(model, mu, c, x)
@@ -88,7 +91,7 @@ def neg_logdet_derivs(model, mu, c, x, g, H):
     return (s - 2) * math.log(a) + math.log(a - nw) + math.log(a + nw)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _hess_inv(model, mu, c, a, w0, w1, w2, hg, Hinv):
     """Hinv = H^-1 from the arrow (a, w) and gamma / 2 = (a^2 - |w|^2) / 2.
 
@@ -194,7 +197,7 @@ def inverse(model, mu, c, x, Qinv):
     return det
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _arrow_step(a, w0, w1, w2, da, d0, d1, d2):
     """The first t > 0 with a + t da = |w + t dw| (inf: none), for a > |w|."""
     # q(t) = (a + t da)^2 - |w + t dw|^2 = A t^2 + 2 B t + C, C > 0: its first positive root
@@ -214,7 +217,7 @@ def _arrow_step(a, w0, w1, w2, da, d0, d1, d2):
     return t
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def max_step(model, mu, c, x, dx):
     """The largest t with x + t dx in the closed cone, for x in the open cone (inf: none)."""
     a, w0, w1, w2 = arrow(model, mu, c, x)
@@ -224,7 +227,7 @@ def max_step(model, mu, c, x, dx):
     return _arrow_step(a, w0, w1, w2, da, d0, d1, d2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dual_arrow(model, mu, c, y):
     """(a, w0, w1, w2) of the dual cone's arrow: y in K* iff a >= |w|, a = y_n,
     w = mu (y_t1, y_t2[, y_tau / c])."""
@@ -234,7 +237,7 @@ def dual_arrow(model, mu, c, y):
     return y[2], mu * y[0], mu * y[1], w2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dual_max_step(model, mu, c, y, dy):
     """The largest t with y + t dy in the closed dual cone, for y in its interior."""
     a, w0, w1, w2 = dual_arrow(model, mu, c, y)
@@ -244,7 +247,7 @@ def dual_max_step(model, mu, c, y, dy):
     return _arrow_step(a, w0, w1, w2, da, d0, d1, d2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def x_of_z_hess_inv(model, mu, c, z, x, Hinv):
     """x_of_z, and the inverse Hessian of -log det Q_i at x_i into Hinv[:n_i, :n_i]
     (from z, which stays accurate where x_i is numerically on the boundary)."""
@@ -283,7 +286,7 @@ def x_of_z(model, mu, c, z, x):
     return x_of_z_hess_inv(model, mu, c, z, x, np.empty((0, 0)))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dual_slack(model, mu, c, y):
     """y_n - ||y_t||_*: >= 0 iff y_i is in the dual cone K_i* (PCWF: mu |y_t| <= y_n;
     SFCE: sqrt(mu^2 |y_t|^2 + mu_t^2 y_tau^2) <= y_n with mu_t = mu / c; FPC: y_n >= 0)."""
@@ -295,7 +298,7 @@ def dual_slack(model, mu, c, y):
     return y[2] - mu * math.sqrt(r2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def in_dual(model, mu, c, y, tol):
     """y_i in K_i* up to ``tol``: dual_slack >= -tol (tol < 0 asks for the interior)."""
     return dual_slack(model, mu, c, y) >= -tol

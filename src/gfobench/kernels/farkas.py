@@ -34,12 +34,12 @@ def violation(A, beta, model, mu, c, off, w, y, a):
     if not bw < -BETA_RTOL * bs:
         return math.inf
     worst = -math.inf
-    for q in range(n):
-        s, t = 0.0, 0.0
-        for j in range(r):
-            s += A[j, q] * w[j]
-            t += abs(A[j, q] * w[j])
-        y[q], a[q] = s, t
+    y[:n] = 0.0
+    a[:n] = 0.0
+    for j in range(r):  # row by row (contiguous): the same sums, in the same order
+        for q in range(n):
+            y[q] += A[j, q] * w[j]
+            a[q] += abs(A[j, q] * w[j])
     for i in range(model.shape[0]):
         o, o1 = off[i], off[i + 1]
         an = a[o] if model[i] == cones.FPC else a[o + 2]

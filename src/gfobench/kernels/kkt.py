@@ -12,7 +12,10 @@ function g(nu) = -nu^T beta + n - log det Q(x(nu)) (gradient A x - beta, Hessian
 the line search is on g.  The last step is the primal KKT step, which balances x.  No
 phase I: nu = 0 is dual feasible when e0 is in the open dual cone (e.g. the default e0).
 When G x = b has no solution in the cones, g is unbounded along a ray w (A^T w in K*,
-w.beta < 0): the Newton direction and nu / |nu| are checked as certificates every step.
+w.beta < 0): the Newton direction and nu / |nu| are checked as certificates every step,
+until a step's decrement lambda is below 1 (BOUNDED, with margin): -g is self-concordant,
+so lambda < 1 anywhere means g has a maximizer (Nesterov, Introductory Lectures, Thm
+4.1.11), x is strictly feasible there and no certificate exists; the checks stop.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ T_MIN = 1e-12  # shortest step before the line search is said to stall
 FULL = 0.04  # lambda^2 below this: the full step, untested (quadratic phase)
 STAGE_TOL = 0.5  # decrement^2/2 that ends a stage of the weights (tau < 1)
 AUX_TRIGGER = 1e-4  # nu / |nu| this close to a certificate: run farkas.search once
+BOUNDED = 0.5  # a Newton decrement below this (unregularized S): g has a maximizer
 
 # info[] slots and status codes
 I_STATUS, I_ITER, I_DEC, I_RES, I_RANK, I_WARM, I_EVALS, I_SEARCH = range(8)
@@ -45,11 +49,10 @@ def center(model, mu, c, off, e0, A, nu, z, x, Hb):
     """z = e0 + A^T nu, x = x(nu) and the blocks H_i^-1 at x into Hb (cones.x_of_z_hess_inv
     per contact); returns log det Q(x), -inf when z is outside the open dual cone."""
     r, n = A.shape
-    for q in range(n):
-        s = e0[q]
-        for j in range(r):
-            s += A[j, q] * nu[j]
-        z[q] = s
+    z[:n] = e0[:n]
+    for j in range(r):  # row by row (contiguous): the same sums, in the same order
+        for q in range(n):
+            z[q] += A[j, q] * nu[j]
     ld = 0.0
     for i in range(model.shape[0]):
         o, o1 = off[i], off[i + 1]
@@ -166,10 +169,11 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         return
     gv = dual_value(beta, nu, n, ld)
     status, it, lam2, rpn, searched = MAX_ITER, 0, math.inf, math.inf, False
+    bounded = False  # a decrement lambda < BOUNDED seen: no certificate can exist (doc)
     while True:
         if it < X_rec.shape[0]:
             X_rec[it, :] = x
-        if it > 0:  # nu / |nu|, before x(nu) degenerates; near a ray: the auxiliary search
+        if it > 0 and not bounded:  # nu / |nu| before x(nu) degenerates; near a ray: search
             v = unit_violation(A, beta, model, mu, c, off, nu, col, y, a)
             if v <= CERT_RTOL:
                 status = INFEASIBLE_CONE
@@ -191,10 +195,10 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
                     h = Hb[i, q - o, l - o]
                     for j in range(r):
                         Z[q, j] += h * At[l, j]
-        for q in range(n):
+        for q in range(n):  # S's lower triangle: all that chol reads
             for j in range(r):
                 rp[j] += At[q, j] * x[q]
-                for l in range(r):
+                for l in range(j + 1):
                     S[j, l] += At[q, j] * Z[q, l]
         rpn, xn = 0.0, 0.0
         for j in range(r):
@@ -202,7 +206,8 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         for q in range(n):
             xn += x[q] * x[q]
         rpn = math.sqrt(rpn)
-        if chol_reg(S, S0, r, 1e-6) < 0.0:  # regularized where x(nu) degenerates
+        reg = chol_reg(S, S0, r, 1e-6)  # regularized where x(nu) degenerates
+        if reg < 0.0:
             status = NOT_PD
             break
         chol_solve(S, r, rp, dn)
@@ -212,7 +217,9 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         if not lam2 >= 0.0:
             status = NOT_PD
             break
-        if unit_violation(A, beta, model, mu, c, off, dn, col, y, a) <= CERT_RTOL:
+        bounded = bounded or (reg == 0.0 and lam2 < BOUNDED ** 2)
+        if not bounded and unit_violation(A, beta, model, mu, c, off, dn, col, y,
+                                          a) <= CERT_RTOL:
             status = INFEASIBLE_CONE  # the Newton direction
             break
         if tau < 1.0 and lam2 / 2.0 <= max(tol, STAGE_TOL):  # next stage: weights x 10
@@ -251,11 +258,10 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         if it == max_iter:
             break
         tmax = math.inf  # line search on g, inside the open dual cones
-        for q in range(n):
-            s = 0.0
-            for j in range(r):
-                s += A[j, q] * dn[j]
-            dz[q] = s
+        dz[:] = 0.0
+        for j in range(r):
+            for q in range(n):
+                dz[q] += A[j, q] * dn[j]
         for i in range(k):
             o, o1 = off[i], off[i + 1]
             tmax = min(tmax, cones.dual_max_step(model[i], mu[i], c[i], z[o:o1], dz[o:o1]))
@@ -282,7 +288,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         Hb[:] = Ht
         gv = gt
         it += 1
-    if status in (MAX_ITER, STALLED, NOT_PD):  # last chance: the search from nu / |nu|
+    if status in (MAX_ITER, STALLED, NOT_PD) and not bounded:  # last chance: the search
         if unit_violation(A, beta, model, mu, c, off, nu, col, y, a) < math.inf:
             info[I_SEARCH] += 1
             if farkas.search(A, beta, model, mu, c, off, col[:r], CERT_RTOL):
