@@ -117,3 +117,30 @@ def test_a_pass_cut_at_its_cap_resumes_in_the_same_worker(tmp_path):
     rows = _rows(plan, tmp_path)
     assert [r["step"] for r in rows] == list(range(len(rows)))
     assert {r["status"] for r in rows} == {"optimal"} and rows[1]["warm"]
+
+
+def test_a_run_starts_each_algorithms_worker_once(tmp_path, monkeypatch):
+    """Algorithm by algorithm, its grid and then its trajectory passes in one worker."""
+    from collections import Counter
+
+    from gfobench.bench import isolation, trajectory
+    from gfobench.bench.orchestrate import run
+
+    starts: Counter[str] = Counter()
+    real_start = isolation.Worker._start
+
+    def counted(self):
+        starts[self.name] += 1
+        real_start(self)
+
+    monkeypatch.setattr(isolation.Worker, "_start", counted)
+    monkeypatch.setattr(trajectory, "REALTIME_PERIOD_S", 0.05)  # a short 1 kHz stand-in
+    algs = ("htl", "maxdet-kkt")
+    cfg = RunConfig(out=str(tmp_path), sets=("random", "trajectory"), fingers=(3,), count=1,
+                    algorithms=algs, repeat=1, settings=("mid",), trajectory_cap_s=0.3,
+                    quick=True)
+    summary = run(cfg)
+    assert starts == Counter({a: 1 for a in algs})
+    assert summary.rows > 0 and summary.trajectory_rows > 0
+    steps = storage.read_table(tmp_path, TRAJECTORY)
+    assert set(steps["algorithm"]) == set(algs) and steps["verified"].all()

@@ -144,14 +144,16 @@ def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
             if plan is not None:
                 summary.trajectory_rows = run_trajectory(plan, in_process(solvers), refs,
                                                          progress=progress.update)
-        else:  # a worker process per algorithm (bench/isolation.py), trajectory too
+        else:  # a worker process per algorithm (bench/isolation.py): its grid, then its
+            # trajectory passes, in the same worker (one start per algorithm)
             with Isolation() as isolation:
-                run_grid(config, table, cases, algs, solvers, refs,
-                         progress=progress.update, summary=summary, isolation=isolation)
-                table.flush()
-                if plan is not None:
-                    summary.trajectory_rows = run_trajectory(plan, isolation.steps, refs,
-                                                             progress=progress.update)
+                for a in algs:
+                    run_grid(config, table, cases, [a], solvers, refs,
+                             progress=progress.update, summary=summary, isolation=isolation)
+                    table.flush()
+                    if plan is not None:
+                        summary.trajectory_rows += run_trajectory(
+                            plan, isolation.steps, refs, progress=progress.update, algorithm=a)
         progress.update("convergence data, the paper's numbers")
         collect_convergence(out, algs, config.rerun)
         if "paper" in config.sets:

@@ -243,15 +243,15 @@ def run_pass(plan: TrajectoryPlan, p: Pass, steps: Stepper, refs: ReferenceCache
 
 
 def run_trajectory(plan: TrajectoryPlan, steps: Stepper, refs: ReferenceCache,
-                   progress: Callable[[str, int], None] | None = None) -> int:
-    """Every pending pass of the plan; returns the number of rows measured."""
+                   progress: Callable[[str, int], None] | None = None,
+                   algorithm: str | None = None) -> int:
+    """Every pending pass of the plan (of ``algorithm`` only, if given); returns the number
+    of rows measured.  Each pass's rows are journaled as they come (``plan.table``)."""
     count = 0
-    try:
-        for p in plan.passes:
-            if not p.done:
-                count += run_pass(plan, p, steps, refs, progress)
-    finally:
-        plan.table.close()
+    for p in plan.passes:
+        if not p.done and algorithm in (None, p.algorithm):
+            count += run_pass(plan, p, steps, refs, progress)
+    plan.table.flush()
     return count
 
 
