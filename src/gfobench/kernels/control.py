@@ -7,23 +7,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from gfobench.kernels import cones, kkt, units
+from gfobench.kernels import kkt, units
 from gfobench.kernels.claims import measure
 from gfobench.kernels.grasp import OK, grasp_map
-
-
-@njit(cache=True)
-def phi(e0, model, mu, c, off, x):
-    """e0^T x - log det Q(x), inf outside the open cones."""
-    total = 0.0
-    for q in range(x.shape[0]):
-        total += e0[q] * x[q]
-    for i in range(model.shape[0]):
-        ld = cones.logdet(model[i], mu[i], c[i], x[off[i]:off[i + 1]])
-        if ld == -np.inf:
-            return np.inf
-        total -= ld
-    return total
 
 
 @njit(cache=True)
@@ -59,8 +45,8 @@ def _one(b, P, N, T, F, e0, model, mu, c, off, tau, X, tol, max_iter, INFO, OBJ,
                 info)
     INFO[b, :] = info
     W[b, :] = w
-    OBJ[b] = phi(e0, model, mu, c, off, X[b])
     measure(G, F[b], P[b], e0, model, mu, c, off, X[b], CHK[b])
+    OBJ[b] = CHK[b, 0]  # phi(x)
 
 
 @njit(cache=True)

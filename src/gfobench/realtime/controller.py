@@ -26,7 +26,7 @@ from gfobench.errors import InvalidProblem
 from gfobench.kernels import claims as kclaims
 from gfobench.kernels import grasp as kgrasp
 from gfobench.kernels import kkt
-from gfobench.kernels.control import control_step, phi
+from gfobench.kernels.control import control_step
 from gfobench.problems.contact import Contact, ContactModel, parse_model
 from gfobench.problems.problem import GraspProblem
 
@@ -169,7 +169,7 @@ class GraspController:
         self.x_prev = xs
         forces = np.empty((self.k, 4))
         kgrasp.world_forces(xs, self._model, self._off, self._frames, forces)
-        obj = phi(self._e0, self._model, self._mu, self._c, self._off, xs)
+        obj = float(self._chk[0])  # phi(x), measured with the claim
         res = self.solver._result(status, xs, self._default_tol, iterations=it, solve_s=t1 - t0,
                                   objective=obj)
         return ControlStep(xs, forces, status, it, obj, t1 - t0, "", res)
