@@ -132,7 +132,7 @@ def main(argv: list[str] | None = None) -> int:
         "algorithms": algorithms, "time_limit": args.time_limit, "workers": args.workers,
         "kill_after": args.kill_after, "stop_late": args.stop_late, "elapsed_s": elapsed,
         "rows": len(rows),
-        "worker_restarts": pool.restarts, "command": " ".join(sys.argv),
+        "worker_restarts": pool.restarts, "alarm_stops": pool.stops, "command": " ".join(sys.argv),
         "git_commit": _git_commit()}, indent=1))
     print(text + "\n")
     print(markdown(summarize(df, by_category=False)))

@@ -28,6 +28,7 @@ if str(SRC) not in sys.path:
 from gfobench.reliability import markdown, summarize, worst  # noqa: E402
 
 SHARED = ("seed", "algorithms", "time_limit", "kill_after", "stop_late")
+DEFAULTS = {"stop_late": False}  # runs from before the alarm: no alarm
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -37,7 +38,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     metas = [json.loads((p / "run.json").read_text()) for p in args.parts]
     for key in SHARED:
-        values = {json.dumps(m.get(key)) for m in metas}
+        values = {json.dumps(m.get(key, DEFAULTS.get(key))) for m in metas}
         if len(values) > 1:
             print(f"the parts differ in {key}: {', '.join(sorted(values))}", file=sys.stderr)
             return 2
@@ -74,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
                                            "elapsed_s", "workers", "worker_restarts")}
              for i in order]
     (args.out / "run.json").write_text(json.dumps({
-        "count": count, "start": first, **{k: m0.get(k) for k in SHARED},
+        "count": count, "start": first, **{k: m0.get(k, DEFAULTS.get(k)) for k in SHARED},
         "elapsed_s": sum(m["elapsed_s"] for m in metas), "rows": len(df),
         "worker_restarts": sum(m.get("worker_restarts", 0) for m in metas),
         "command": " ".join(["scripts/fuzz_merge.py", *sys.argv[1:]]) if argv is None

@@ -31,10 +31,9 @@ if str(SRC) not in sys.path:
     sys.path.insert(0, str(SRC))
 
 from gfobench import algorithms  # noqa: E402
+from gfobench.algorithms.base import LATE_FACTOR, LATE_SLACK_S, contract_s  # noqa: E402
 from gfobench.problems.generators import SCALING_CONTACTS, generate  # noqa: E402
 from gfobench.threads import limit_threads  # noqa: E402
-
-FACTOR, SLACK = 1.2, 0.005  # the contract: wall <= 1.2 T + 5 ms
 
 
 def grasps_for(name: str, problems: list, contacts: list[int]) -> list:
@@ -59,7 +58,7 @@ def measure(name: str, problems: list, limits: list[float], repeat: int) -> dict
                 r = solver.solve(p, time_limit=T)
                 wall = time.perf_counter() - t0
                 gc.enable()
-                excess.append(wall - (FACTOR * T + SLACK))
+                excess.append(wall - contract_s(T))
                 ratios.append(wall / T)
                 statuses[str(r.status)] += 1
     return {"algorithm": name, "solves": len(excess), "worst_ratio": max(ratios),
@@ -81,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     limit_threads()
     problems = generate("scaling", 2 * len(SCALING_CONTACTS), seed=0)
     print(f"limits {args.limits} s, contacts {args.contacts}, {args.repeat} solves each; "
-          f"contract wall <= {FACTOR} T + {1e3 * SLACK:g} ms\n")
+          f"contract wall <= {LATE_FACTOR} T + {1e3 * LATE_SLACK_S:g} ms\n")
     print("| algorithm | solves | within | worst wall/T | median excess ms | "
           "max excess ms | statuses |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | --- |")

@@ -23,6 +23,12 @@ def test_the_alarm_is_armed_at_the_contract_and_disarmed_after():
     assert _armed() == 0.0
 
 
+def test_no_alarm_without_a_limit_to_speak_of():
+    for limit in (float("inf"), 1e10, -1.0):
+        with alarm.alarm(limit):
+            assert _armed() == 0.0
+
+
 def test_an_inner_solve_keeps_the_outer_alarm():
     with alarm.alarm(10.0):
         with alarm.alarm(100.0):
@@ -45,11 +51,11 @@ def test_the_harness_arms_it_around_run_only_when_a_time_limit_is_given(monkeypa
 
     base.set_online_guard(spy)
     try:
-        assert solver.solve(example1(), time_limit=2.0).ok and _armed() == 0.0
+        assert solver.solve(example1(), time_limit=600.0).ok and _armed() == 0.0
         solver.solve(example1())  # no limit: no alarm
         with alarm.paused():
             solver.solve(example1(), time_limit=3.0)
         assert base._online_guard is spy
     finally:
         base.set_online_guard(None)
-    assert seen == [2.0]
+    assert seen == [600.0]

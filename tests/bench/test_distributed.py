@@ -135,7 +135,7 @@ def test_a_killed_client_resumes_with_another_number_of_workers(tmp_path, cluste
     assert runs[0]["key"] == runs[1]["key"]
 
 
-def test_a_foreign_solve_that_hangs_on_a_dask_worker_is_killed_and_recorded(
+def test_a_foreign_solve_that_hangs_on_a_dask_worker_is_stopped_and_recorded(
         tmp_path, monkeypatch):
     """A foreign algorithm's solves run in a child of the dask worker (the cluster's workers
     are not daemonic): a hang is stopped by the alarm at 1.2 T + 5 ms, its rows are

@@ -7,7 +7,7 @@ import pandas as pd
 import pytest
 
 from gfobench import algorithms
-from gfobench.bench import grid, storage
+from gfobench.bench import alarm, grid, storage
 from gfobench.bench.config import RunConfig
 from gfobench.bench.isolation import HardLimits, Isolation
 from gfobench.bench.measure import ReferenceCache
@@ -16,7 +16,7 @@ from oracles import hang_solver
 
 #: small hard limits (no timing is asserted: only what a kill leaves behind), the workers'
 #: alarm off: these tests are of the parent's kill behind it
-LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0, alarm=False)
+LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0, stop_late=False)
 #: hard limits far past the alarm: a late solve is the alarm's to stop
 ROOMY = HardLimits(floor_s=60.0, factor=5.0, setup_s=120.0)
 
@@ -26,7 +26,9 @@ def test_solvers(monkeypatch):
     """"hang" and "crash" registered in this process (the workers build them by factory)."""
     monkeypatch.setitem(algorithms._REGISTRY, "hang", "oracles.hang_solver:HangSolver")
     monkeypatch.setitem(algorithms._REGISTRY, "crash", "oracles.hang_solver:CrashSolver")
-    monkeypatch.setitem(algorithms._REGISTRY, "spin", "oracles.hang_solver:SpinSolver")
+    for name, cls in (("spin", "SpinSolver"), ("late-hang", "LateHangSolver"),
+                      ("late-spin", "LateSpinSolver")):
+        monkeypatch.setitem(algorithms._REGISTRY, name, f"oracles.hang_solver:{cls}")
 
 
 def _run(tmp_path, algs: tuple[str, ...], warmup: int = 0, limits: HardLimits = LIMITS,
@@ -58,17 +60,19 @@ def test_a_hung_solve_is_killed_and_every_row_is_kept(tmp_path, test_solvers):
     assert list(htl["status"]) == ["optimal", "optimal"] and htl["verified"].all()
 
 
-@pytest.mark.parametrize("late", ["hang", "spin"])
-def test_a_late_solve_is_stopped_by_the_alarm_at_its_contract(tmp_path, test_solvers, late):
-    """T = 0.2 s: the worker's alarm ends a solve still running at 1.2 T + 5 ms = 245 ms,
-    a sleep or a C call holding the GIL alike, long before the parent's hard limit (60 s)."""
-    df, keys = _run(tmp_path, (late, "htl"), limits=ROOMY, cap=0.2)
+@pytest.mark.skipif(not alarm.AVAILABLE, reason="no interval timer")
+@pytest.mark.parametrize("late", ["late-hang", "late-spin"])
+def test_a_late_solve_is_stopped_by_the_alarm_and_the_next_runs_afresh(tmp_path, test_solvers,
+                                                                      late):
+    """T = 0.2 s: the worker's alarm ends a timed solve still running at 1.2 T + 5 ms =
+    245 ms (a sleep, or a C call holding the GIL), long before the parent's hard limit
+    (60 s); the warm-up (the oracle's first real call, which returns) is not under it, and
+    the next repetition runs in a fresh worker, warmed up again: stopped too."""
+    df, keys = _run(tmp_path, (late, "htl"), warmup=1, limits=ROOMY, cap=0.2)
     assert _keys(df) == keys
     stopped = df[df["algorithm"] == late].sort_values("repetition")
     assert list(stopped["status"]) == ["time_limit", "time_limit"]
-    assert stopped["message"].iloc[0].startswith("stopped by the worker's alarm at 245 ms")
-    assert stopped["solve_s"].iloc[0] == pytest.approx(0.245)
-    assert stopped["message"].iloc[1] == "not run: repetition 0 was stopped"
+    assert stopped["message"].str.startswith("stopped by the worker's alarm at 245 ms").all()
     htl = df[df["algorithm"] == "htl"]
     assert list(htl["status"]) == ["optimal", "optimal"] and htl["verified"].all()
 

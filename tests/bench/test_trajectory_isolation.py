@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from gfobench import algorithms
-from gfobench.bench import storage
+from gfobench.bench import alarm, storage
 from gfobench.bench.config import RunConfig
 from gfobench.bench.isolation import HardLimits, Isolation
 from gfobench.bench.measure import ReferenceCache
@@ -19,7 +19,7 @@ from gfobench.bench.trajectory import Pass, TrajectoryPlan, in_process, run_pass
 from gfobench.problems.trajectory import Trajectory
 from oracles import hang_solver
 
-LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0, alarm=False)  # the parent's kill
+LIMITS = HardLimits(floor_s=0.5, factor=1.0, setup_s=2.0, stop_late=False)  # the parent's kill
 ROOMY = HardLimits(floor_s=30.0, factor=5.0, setup_s=120.0)  # no kill on a loaded machine
 PERIOD = 0.1  # s: a short trajectory (0.3 s: 4 steps)
 
@@ -28,6 +28,7 @@ PERIOD = 0.1  # s: a short trajectory (0.3 s: 4 steps)
 def test_solvers(monkeypatch):
     monkeypatch.setitem(algorithms._REGISTRY, "hang", "oracles.hang_solver:HangSolver")
     monkeypatch.setitem(algorithms._REGISTRY, "crash", "oracles.hang_solver:CrashSolver")
+    monkeypatch.setitem(algorithms._REGISTRY, "late-hang", "oracles.hang_solver:LateHangSolver")
 
 
 def _plan(tmp_path, cap_s: float) -> TrajectoryPlan:
@@ -59,11 +60,13 @@ def test_a_hung_step_is_killed_recorded_and_the_pass_stops_at_its_cap(tmp_path, 
     assert len(rows[0]["x"]) == 0 and math.isinf(rows[0]["objective"])
 
 
+@pytest.mark.skipif(not alarm.AVAILABLE, reason="no interval timer")
 def test_a_late_step_is_stopped_by_the_alarm_and_the_pass_goes_on(tmp_path, test_solvers):
     """T = 1 s: the worker's alarm ends a step still running at 1.2 T + 5 ms, long before
-    the parent's hard limit (30 s); each step is a time_limit row at the alarm's time."""
+    the parent's hard limit (30 s; the pass's warm-up step, the oracle's first real call,
+    returns); each step is a time_limit row, its worker gone, not killed."""
     plan = _plan(tmp_path, cap_s=600.0)
-    p = Pass("hang", PERIOD, "cold")
+    p = Pass("late-hang", PERIOD, "cold")
     with Isolation(hang_solver.factory, ROOMY) as iso:
         count = run_pass(plan, p, iso.steps, ReferenceCache())
         restarts = iso.worker.restarts if iso.worker else -1

@@ -1,7 +1,9 @@
 """A solver that hangs inside one call (as proxsuite has been seen to) and one that kills its
 process, for the watchdog tests: ``factory("hang")`` sleeps far past any time limit,
 ``factory("spin")`` computes in one C call holding the GIL (no Python signal handler could
-run), ``factory("crash")`` calls ``os._exit(3)``, other names are the registered algorithms.
+run), ``factory("crash")`` calls ``os._exit(3)``; "late-hang" and "late-spin" do the same
+from their second real call in a process on (the first is a warm-up's); other names are
+the registered algorithms.
 Module level, so a spawned worker can unpickle ``factory`` by name."""
 
 from __future__ import annotations
@@ -48,6 +50,39 @@ class SpinSolver(HangSolver):
         return RunOutput(Status.FAILED, message="done spinning")
 
 
+def _spare(solver: Solver, problem) -> bool:
+    """True on the first real grasp this process gives ``solver``'s class."""
+    cls = type(solver)
+    if not _real(problem) or cls.spared:  # type: ignore[attr-defined]
+        return False
+    cls.spared = 1  # type: ignore[attr-defined]
+    return True
+
+
+class LateHangSolver(HangSolver):
+    name = "late-hang"
+    description = "returns on its first real grasp in a process (a warm-up), then sleeps"
+    spared = 0
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        if _spare(self, problem):
+            return RunOutput(Status.FAILED, message="spared")
+        return HangSolver.run(self, problem, offline, start=start, tol=tol,
+                              max_iter=max_iter, deadline=deadline)
+
+
+class LateSpinSolver(SpinSolver):
+    name = "late-spin"
+    description = "returns on its first real grasp in a process (a warm-up), then spins"
+    spared = 0
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        if _spare(self, problem):
+            return RunOutput(Status.FAILED, message="spared")
+        return SpinSolver.run(self, problem, offline, start=start, tol=tol,
+                              max_iter=max_iter, deadline=deadline)
+
+
 class CrashSolver(HangSolver):
     name = "crash"
     description = "ends its process with exit code 3 (only on real grasps)"
@@ -65,4 +100,8 @@ def factory(name: str) -> Any:
         return CrashSolver(record=False)
     if name == "spin":
         return SpinSolver(record=False)
+    if name == "late-hang":
+        return LateHangSolver(record=False)
+    if name == "late-spin":
+        return LateSpinSolver(record=False)
     return make_solver(name)

@@ -17,6 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gfobench.bench import alarm
 from gfobench.problems.closure import force_closure
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.fuzz import (
@@ -204,6 +205,7 @@ def test_the_watchdog_kills_a_hanging_solve_records_it_and_goes_on():
     assert rest["reference"].eq(df["reference"].iloc[0]).any()  # the reference was kept
 
 
+@pytest.mark.skipif(not alarm.AVAILABLE, reason="no interval timer")
 def test_the_alarm_stops_a_late_solve_at_its_contract():
     """T = 1 s: a solve still running at 1.2 T + 5 ms ends its worker (the watchdog, at
     60 s, never acts); the row is ``stopped``, not late, and the grasp's others go on."""
@@ -216,6 +218,7 @@ def test_the_alarm_stops_a_late_solve_at_its_contract():
     table = summarize(df, by_category=False).set_index("algorithm")
     assert table.loc["spin", "stopped"] == 2 and table.loc["spin", "late"] == 0
     assert not df[df["algorithm"] != "spin"]["verdict"].isin(["stopped", "crashed"]).any()
+    assert pool.stops == 2 and pool.restarts == 2  # a stop's restart, not counted as dying
 
 
 @pytest.mark.slow

@@ -191,6 +191,10 @@ def set_online_guard(guard: OnlineGuard | None) -> None:
     _online_guard = guard
 
 
+def online_guard() -> OnlineGuard | None:
+    return _online_guard
+
+
 class Deadline:
     """A wall-clock limit an iterative algorithm polls between iterations."""
 
@@ -279,6 +283,10 @@ class Solver(ABC):
         ``problem.model_key``, e.g. with ``cached_offline``).  Default: nothing."""
         return None
 
+    def clear_offline(self) -> None:
+        """Forget every cached off-line setup (and what it learned of the solver's cost)."""
+        self._offline_cache.clear()
+
     def cached_offline(self, problem: GraspProblem, build: Callable[[GraspProblem], Any]) -> Any:
         """``build(problem)`` once per ``problem.model_key``; the oldest entry goes when full."""
         cache = self._offline_cache
@@ -326,9 +334,9 @@ class Solver(ABC):
         t0 = time.perf_counter()
         try:
             offline = self.setup(twin)
+            t1 = time.perf_counter()
             x_start = units.to_twin(start) if units is not None else start
             with guard:
-                t1 = time.perf_counter()
                 out = self.run(twin, offline, start=x_start, tol=tol, max_iter=max_iter,
                                deadline=Deadline(time_limit))
                 t2 = time.perf_counter()

@@ -13,8 +13,13 @@ saying so, and a fresh worker for the next solve.  So every solve in ``gfobench 
 returns within ``1.2 T + 5 ms`` of its own clock or is stopped there and recorded.
 
 Never installed in a process that is not a dedicated worker (the CLI, a dask worker, a
-user's program): SIGALRM would end it.  A solve inside a solve (an algorithm calling
-another solver) keeps the outer alarm.
+user's program): SIGALRM would end it.  So not under it: ``--in-process`` runs, the
+project's own algorithms on dask (they poll their deadlines) and maxdet-kkt's compiled
+control step (no clock: bounded by max_iter).  Warm-up solves run with it paused (they
+absorb first-call costs, bounded by the parent's hard limit).  A solve inside a solve (an
+algorithm calling another solver) keeps the outer alarm.  Left: an alarm due in the
+microseconds between ``run`` returning and the timer's disarming stops a solve that was
+in time.
 """
 
 from __future__ import annotations
@@ -27,16 +32,18 @@ from gfobench.algorithms import base
 from gfobench.algorithms.base import contract_s, set_online_guard
 
 AVAILABLE = hasattr(signal, "setitimer")  # POSIX; elsewhere only the parent's hard limit
+MAX_S = 1e8  # s: a longer time limit is no limit (setitimer overflows near 1e10 s)
 
 
 @contextmanager
 def alarm(time_limit: float) -> Iterator[None]:
     """SIGALRM (default action: terminate) ``contract_s(time_limit)`` seconds from now,
     unless this block ends first or an outer alarm is already armed."""
-    if signal.getitimer(signal.ITIMER_REAL)[0] > 0.0:  # the outer solve's alarm holds
-        yield
+    at = contract_s(time_limit)
+    if not 0.0 < at <= MAX_S or signal.getitimer(signal.ITIMER_REAL)[0] > 0.0:
+        yield  # no limit to speak of (inf, 1e10 s), or the outer solve's alarm holds
         return
-    signal.setitimer(signal.ITIMER_REAL, contract_s(time_limit))
+    signal.setitimer(signal.ITIMER_REAL, at)
     try:
         yield
     finally:
@@ -49,14 +56,16 @@ def install() -> bool:
     if not AVAILABLE:
         return False
     signal.signal(signal.SIGALRM, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGALRM})  # blocked: no alarm
     set_online_guard(alarm)
     return True
 
 
 @contextmanager
 def paused() -> Iterator[None]:
-    """No alarm in this block (a reference computation's own solves are not under test)."""
-    guard = base._online_guard
+    """No alarm armed by a solve in this block (a warm-up; a reference computation's own
+    solves, which are not under test); an alarm already armed keeps running."""
+    guard = base.online_guard()
     set_online_guard(None)
     try:
         yield

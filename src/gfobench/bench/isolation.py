@@ -29,7 +29,7 @@ import multiprocessing as mp
 import os
 import time
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from typing import Any
@@ -66,7 +66,7 @@ class HardLimits:
     factor: float = HARD_FACTOR
     setup_s: float = SETUP_S
     startup_s: float = STARTUP_S
-    alarm: bool = True  # the workers' alarm at 1.2 T + 5 ms (tests of the kill turn it off)
+    stop_late: bool = True  # the workers' alarm at 1.2 T + 5 ms (tests of the kill: off)
 
     def hard(self, setting: Setting) -> float:
         """Seconds one timed solve may take before its worker is killed."""
@@ -116,10 +116,11 @@ def _serve(conn: Connection, name: str, factory: Factory, stop_late: bool = True
     solver.solve(example1(), time_limit=1.0)
     limit_threads()  # again: the first solve loads the conic solvers' OpenMP
     if stop_late:
-        alarm.install()  # from now on a solve past 1.2 T + 5 ms ends this process
+        alarm.install()  # from now on a timed solve past 1.2 T + 5 ms ends this process
     conn.send(("ready", os.getpid()))
     while (request := conn.recv()) is not None:
         if request[0] == "steps":  # a trajectory pass: a step, then wait for "next"
+            solver.clear_offline()  # as in a fresh worker: none of the grid's history
             try:
                 for out in local_steps(solver, *request[1:]):
                     conn.send(("step", out))
@@ -130,8 +131,9 @@ def _serve(conn: Connection, name: str, factory: Factory, stop_late: bool = True
             continue
         problem, setting, warmup, reps = request
         problem.prepare()  # grasp data off the clock
-        for _ in range(warmup):
-            measure(solver, problem, setting)
+        with alarm.paused():  # a warm-up absorbs first-call costs: the hard limit bounds it
+            for _ in range(warmup):
+                measure(solver, problem, setting)
         for i, r in enumerate(reps):
             if i:
                 conn.recv()  # the parent has checked the last result: no solve beside it
@@ -166,7 +168,7 @@ class Worker:
             os.environ.setdefault(var, "1")
         parent, child = self.ctx.Pipe()
         self.process = self.ctx.Process(target=_serve, args=(child, self.name, self.factory,
-                                              self.limits.alarm),
+                                              self.limits.stop_late),
                                         daemon=True, name=f"gfobench-{self.name}")
         self.process.start()
         child.close()
@@ -200,7 +202,7 @@ class Worker:
     def _death(self, setting: Setting) -> tuple[Status, str]:
         """Why the worker is gone: its alarm stopped a late solve (``time_limit``, the
         message saying so) or it died (``crashed``, with its exit code)."""
-        if self.process is not None:
+        if self.process is not None and self.limits.stop_late:
             self.process.join(5)
             if alarm.stopped(self.process.exitcode):
                 return Status.TIME_LIMIT, alarm.stop_message(setting.time_limit)
@@ -216,13 +218,22 @@ class Worker:
     def results(self, problem: GraspProblem, setting: Setting, warmup: int,
                 reps: Sequence[int]) -> Iterator[tuple[int, SolveResult]]:
         """(repetition, result) for every repetition in ``reps``, in order, whatever
-        happens to the worker."""
-        reps = list(reps)
-        why = self._ready()
-        if why:
-            for r in reps:
-                yield r, _aborted(self.name, Status.CRASHED, f"not run: {why}")
-            return
+        happens to the worker.  A repetition stopped by the alarm is a ``time_limit``
+        result; the next ones run in a fresh worker (warmed up again)."""
+        pending = list(reps)
+        while pending:
+            why = self._ready()
+            if why:
+                for r in pending:
+                    yield r, _aborted(self.name, Status.CRASHED, f"not run: {why}")
+                return
+            stopped = yield from self._request(problem, setting, warmup, pending)
+            pending = pending[pending.index(stopped) + 1:] if stopped is not None else []
+
+    def _request(self, problem: GraspProblem, setting: Setting, warmup: int,
+                 reps: list[int]) -> Generator[tuple[int, SolveResult], None, int | None]:
+        """One request to a ready worker; returns the repetition its alarm stopped (the
+        worker is gone, the rest is still to run), else None (all given, or not run)."""
         assert self.conn is not None
         self.conn.send((problem, setting, warmup, reps))
         self.busy = True
@@ -238,14 +249,12 @@ class Worker:
                 self.kill()
                 if status is Status.TIME_LIMIT:
                     yield r, _aborted(self.name, status, why, contract_s(setting.time_limit))
-                    yield from self._not_run(reps[i + 1:], f"repetition {r} was stopped",
-                                             status)
-                    return
+                    return r
                 yield r, _aborted(self.name, status, f"worker died ({why}) during "
                                   f"repetition {r}", time.monotonic() - t0)
                 yield from self._not_run(reps[i + 1:], f"the worker died in repetition {r}",
                                          Status.CRASHED)
-                return
+                return None
             if msg is None:
                 waited = time.monotonic() - t0
                 self.kill()
@@ -254,18 +263,19 @@ class Worker:
                                   f"limit {setting.time_limit:g} s)", waited)
                 yield from self._not_run(reps[i + 1:], f"repetition {r} was killed",
                                          Status.TIME_LIMIT)
-                return
+                return None
             if i == len(reps) - 1:
                 self.busy = False
             yield r, msg[2]
             limit = self.limits.hard(setting)
+        return None
 
     def steps(self, setting: Setting, traj: Trajectory, mode: str, start: int,
               x_prev: Any) -> Iterator[StepOut]:
         """A trajectory pass from ``start`` (a ``trajectory.Stepper``): each step measured in
         the worker, checked and stored by the consumer before the next one runs.  A step
-        past the hard limit is killed (a ``time_limit`` step), a death is a ``crashed``
-        step; the pass goes on from the next step with a fresh worker, cold."""
+        stopped by the alarm or past the hard limit is a ``time_limit`` step, a death a
+        ``crashed`` one; the pass goes on from the next step with a fresh worker, cold."""
         while start < len(traj):
             why = self._ready()
             if why:

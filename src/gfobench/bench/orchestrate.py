@@ -20,6 +20,7 @@ from gfobench.bench.grid import (
     build_cases,
     count_grid_solves,
     files_digest,
+    grid_keys,
     run_grid,
 )
 from gfobench.bench.isolation import Isolation, make_solver
@@ -146,6 +147,8 @@ def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
                                                          progress=progress.update)
         else:  # a worker process per algorithm (bench/isolation.py): its grid, then its
             # trajectory passes, in the same worker (one start per algorithm)
+            if config.rerun:  # all at once, as the trajectory's: a resumed rerun redoes all
+                table.discard(grid_keys(config, cases, algs))
             with Isolation() as isolation:
                 for a in algs:
                     run_grid(config, table, cases, [a], solvers, refs,

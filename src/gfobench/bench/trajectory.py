@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from gfobench.algorithms.base import Solver, SolveResult
-from gfobench.bench import storage
+from gfobench.bench import alarm, storage
 from gfobench.bench.measure import Check, ReferenceCache, check, gc_paused
 from gfobench.bench.schema import TRAJECTORY
 from gfobench.bench.settings import Setting
@@ -166,7 +166,8 @@ def local_steps(solver: Solver, setting: Setting, traj: Trajectory, mode: str, s
     consumer checks and stores a step before the next one runs)."""
     ctl = controller_for(solver, setting, traj.start.shape[0])
     P0, N0, T0 = traj.contact_arrays(start)
-    ctl.step(P0, N0, traj.wrench, T0)  # warm-up, not recorded: compiled code, caches
+    with alarm.paused():  # in a worker: a warm-up is bounded by the hard limit only
+        ctl.step(P0, N0, traj.wrench, T0)  # warm-up, not recorded: compiled code, caches
     ctl.x_prev = x_prev if mode == "warm" else None
     wrench = traj.wrench
     for step in range(start, len(traj)):

@@ -231,6 +231,6 @@ def reference_fields(ref: ReferenceInfo) -> dict[str, Any]:
 def failure_row(status: str, message: str, wall_s: float) -> dict[str, Any]:
     """A solve that never returned a result: hang (killed), stopped (by the worker's alarm
     at 1.2 T + 5 ms), crashed or exception."""
-    return {"status": status, "message": message[:300], "wall_s": wall_s, "hang": True
-            if status == "hang" else wall_s > HANG_S, "verdict": status, "failed": "",
-            "excess": math.nan}
+    hang = status == "hang" or (status != "stopped" and wall_s > HANG_S)
+    return {"status": status, "message": message[:300], "wall_s": wall_s, "hang": hang,
+            "verdict": status, "failed": "", "excess": math.nan}

@@ -157,6 +157,7 @@ class FuzzPool:
             os.environ.setdefault(var, "1")
         self.slots = [_Slot() for _ in range(max(1, workers))]
         self.restarts = 0
+        self.stops = 0  # restarts after an alarm's stop (not counted towards max_restarts)
         self.completed = 0  # grasps with every algorithm's row
         self.max_restarts = MAX_RESTARTS
 
@@ -170,7 +171,9 @@ class FuzzPool:
         child.close()
         slot.conn, slot.ready, slot.started, slot.task = parent, False, time.monotonic(), None
 
-    def _kill(self, slot: _Slot) -> None:
+    def _kill(self, slot: _Slot, counted: bool = True) -> None:
+        """Kill (if alive) and restart the slot's worker; ``counted``: a restart towards
+        ``max_restarts`` (an alarm's stop is the contract at work, not a dying worker)."""
         if slot.process is not None and slot.process.is_alive():
             slot.process.kill()
         if slot.process is not None:
@@ -178,7 +181,8 @@ class FuzzPool:
         if slot.conn is not None:
             slot.conn.close()
         self.restarts += 1
-        if self.restarts > self.max_restarts:
+        self.stops += not counted
+        if self.restarts - self.stops > self.max_restarts:
             raise RuntimeError(f"{self.restarts} worker restarts: the workers keep dying")
         self._start(slot)
 
@@ -210,7 +214,7 @@ class FuzzPool:
             pending.appendleft((index, tuple(rest), ref))
         else:
             self.completed += 1
-        self._kill(slot)
+        self._kill(slot, counted=status != "stopped")
         return rows
 
     def _receive(self, slot: _Slot, pending: deque) -> list[dict[str, Any]]:
