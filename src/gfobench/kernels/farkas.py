@@ -22,11 +22,15 @@ BETA_RTOL = 1e-10  # a certificate needs beta.w < -BETA_RTOL |beta|.|w|
 
 
 @njit(cache=True)
-def violation(A, beta, model, mu, c, off, w, y, a):
+def violation(A, beta, model, mu, c, off, w, y, a, enough):
     """How far w is from a certificate: max_i -slack_i(A^T w) / scale_i, scale_i the dual
     norm of |A_i|^T |w| (unit-free); inf unless beta.w < -BETA_RTOL |beta|.|w|.  w is a
-    certificate up to tol when this is <= tol.  y, a: n-vectors of scratch."""
-    r, n = A.shape
+    certificate up to tol when this is <= tol.  Contact by contact, the scale only where
+    the slack is negative (-inf when it is nowhere), and a return as soon as the maximum
+    passes ``enough`` (a value > enough, not the maximum): the same answer to ``<= tol``
+    as the maximum for any 0 <= tol <= enough.
+    y, a: n-vectors of scratch."""
+    r = A.shape[0]
     bw, bs = 0.0, 0.0
     for j in range(r):
         bw += beta[j] * w[j]
@@ -34,18 +38,25 @@ def violation(A, beta, model, mu, c, off, w, y, a):
     if not bw < -BETA_RTOL * bs:
         return math.inf
     worst = -math.inf
-    y[:n] = 0.0
-    a[:n] = 0.0
-    for j in range(r):  # row by row (contiguous): the same sums, in the same order
-        for q in range(n):
-            y[q] += A[j, q] * w[j]
-            a[q] += abs(A[j, q] * w[j])
     for i in range(model.shape[0]):
         o, o1 = off[i], off[i + 1]
+        y[o:o1] = 0.0
+        for j in range(r):  # row by row: the sums of A^T w in the same order as ever
+            for q in range(o, o1):
+                y[q] += A[j, q] * w[j]
+        slack = cones.dual_slack(model[i], mu[i], c[i], y[o:o1])
+        if slack >= 0.0:  # -slack / scale <= 0 <= tol: left out (the maximum is > 0 or
+            continue  # every contact passes, and either way the answer is the same)
+        a[o:o1] = 0.0
+        for j in range(r):
+            for q in range(o, o1):
+                a[q] += abs(A[j, q] * w[j])
         an = a[o] if model[i] == cones.FPC else a[o + 2]
         scale = 2.0 * an - cones.dual_slack(model[i], mu[i], c[i], a[o:o1])
         if scale > 0.0:
-            worst = max(worst, -cones.dual_slack(model[i], mu[i], c[i], y[o:o1]) / scale)
+            worst = max(worst, -slack / scale)
+            if worst > enough:
+                return worst
     return worst
 
 
@@ -119,7 +130,7 @@ def search(A, beta, model, mu, c, off, w, tol):
             y[off[i] + (0 if model[i] == cones.FPC else 2)] += v[r]
         for j in range(r):
             u1[j] = v[j]
-        if violation(A, beta, model, mu, c, off, u1[:r], g, a) <= tol:  # s <= 0: A^T w in K*
+        if violation(A, beta, model, mu, c, off, u1[:r], g, a, tol) <= tol:  # A^T w in K*
             nrm = 0.0
             for j in range(r):
                 nrm += v[j] * v[j]

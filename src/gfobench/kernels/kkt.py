@@ -74,7 +74,8 @@ def dual_value(beta, nu, n, ld):
 
 @njit(cache=True)
 def unit_violation(A, beta, model, mu, c, off, v, col, y, a):
-    """farkas.violation of v / |v| (written into col[:r]); inf for v = 0."""
+    """farkas.violation of v / |v| (written into col[:r]); inf for v = 0; exact up to
+    AUX_TRIGGER (the largest threshold it is compared with), then some value above it."""
     r = A.shape[0]
     nrm = 0.0
     for j in range(r):
@@ -83,7 +84,7 @@ def unit_violation(A, beta, model, mu, c, off, v, col, y, a):
         return math.inf
     for j in range(r):
         col[j] = v[j] / math.sqrt(nrm)
-    return farkas.violation(A, beta, model, mu, c, off, col[:r], y, a)
+    return farkas.violation(A, beta, model, mu, c, off, col[:r], y, a, AUX_TRIGGER)
 
 
 @njit(cache=True)
