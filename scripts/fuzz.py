@@ -50,6 +50,8 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("-n", "--count", type=int, default=10_000, help="grasps (default 10000)")
     ap.add_argument("--start", type=int, default=0, help="first grasp index (default 0)")
+    ap.add_argument("--index", type=int, action="append", dest="indices",
+                    help="only this grasp index (repeat; -n and --start then ignored)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("-a", "--algorithm", action="append", dest="algorithms",
                     help="an algorithm (repeat; default: all of gfobench.available())")
@@ -94,7 +96,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"unknown algorithm(s): {', '.join(unknown)}", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
-    indices = range(args.start, args.start + args.count)
+    indices = sorted(set(args.indices)) if args.indices else range(args.start,
+                                                                   args.start + args.count)
+    if args.indices:
+        args.count, args.start = len(indices), indices[0]
     rows: list[dict] = []
     t0 = time.monotonic()
     pool = FuzzPool(args.seed, algorithms, args.time_limit, args.workers, args.kill_after,
@@ -118,7 +123,10 @@ def main(argv: list[str] | None = None) -> int:
     table = summarize(df)
     text = markdown(table)
     (args.out / "table.md").write_text(
-        f"# Fuzz reliability: {args.count} grasps (seed {args.seed}, from {args.start}), "
+        f"# Fuzz reliability: {args.count} grasps (seed {args.seed}, "
+        + (f"indices {', '.join(map(str, indices))}), " if args.indices else
+           f"from {args.start}), ")
+        +
         f"time_limit {args.time_limit} s\n\n{text}\n")
     worst_cases = worst(df)
     lines = []
@@ -128,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
         lines.append("")
     (args.out / "worst.md").write_text("# Worst cases per algorithm\n\n" + "\n".join(lines))
     (args.out / "run.json").write_text(json.dumps({
-        "count": args.count, "start": args.start, "seed": args.seed,
+        "count": args.count, "start": args.start, "indices": args.indices, "seed": args.seed,
         "algorithms": algorithms, "time_limit": args.time_limit, "workers": args.workers,
         "kill_after": args.kill_after, "stop_late": args.stop_late, "elapsed_s": elapsed,
         "rows": len(rows),

@@ -206,7 +206,8 @@ def judge(problem: GraspProblem, result: SolveResult, ref: ReferenceInfo,
     """The row of one solve: the result's claims, the checks and the verdict."""
     row: dict[str, Any] = {
         "status": str(result.status.value), "message": result.message[:300], "wall_s": wall_s,
-        "solve_s": result.time_s, "iterations": result.iterations, "maxdet": result.maxdet,
+        "solve_s": result.time_s, "online_s": result.solve_s, "iterations": result.iterations,
+        "maxdet": result.maxdet,
         "strict": result.strict, "exact_cones": result.exact_cones, "tol": result.tol,
         "hang": wall_s > HANG_S,
     }

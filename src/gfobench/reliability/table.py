@@ -31,7 +31,8 @@ COLUMNS = {
     "stopped": "stopped by the worker's alarm at 1.2 time_limit + 5 ms",
     "crashed": "worker died",
     "exceptions": "gfobench solve raised",
-    "late": "wall > 1.2 time_limit + 5 ms and not stopped there",
+    "late": "on-line solve (wall in runs before online_s) > 1.2 time_limit + 5 ms, not "
+            "stopped there",
 }
 
 
@@ -55,7 +56,9 @@ def _percent(hit: pd.Series, of: pd.Series) -> float:
 def _counts(g: pd.DataFrame) -> dict[str, float]:
     v = g["verdict"]
     limit = pd.to_numeric(g["time_limit"], errors="coerce")
-    late = (g["wall_s"] > contract_s(limit)) & (v != "stopped")
+    # the contract is on the on-line solve (run): rows from before online_s have wall only
+    online = g["online_s"].fillna(g["wall_s"]) if "online_s" in g else g["wall_s"]
+    late = (online > contract_s(limit)) & (v != "stopped")
     feasible = g["reference"] == "optimum"
     hard = feasible & (pd.to_numeric(g["cond_GGt"], errors="coerce") <= HARD_COND)
     solved = v.isin(["verified", "verified feasible"])
