@@ -106,14 +106,21 @@ def test_table_and_worst_cases(ref1):
             "wrench_norm": 10.0, "size": 0.1, "mu_min": 0.5, "rank_G": 6, "reference": "optimum",
             "phi_star": ref1.phi, "time_limit": 1.0, "cond_GGt": 10.0}
     good = judge(EX1, _result(ref1.reference.x), ref1, 0.01)
-    bad = judge(EX1, _result(np.zeros(EX1.n)), ref1, 2.5)
+    slow = _result(np.zeros(EX1.n))
+    slow.solve_s = 2.4  # the on-line solve past 1.2 T + 5 ms: late
+    bad = judge(EX1, slow, ref1, 2.5)
+    compiled = _result(ref1.reference.x)
+    compiled.setup_s, compiled.solve_s = 2.0, 0.5  # off-line setup outside the contract
     rows = [base | {"algorithm": "a"} | good, base | {"algorithm": "a", "index": 1} | bad,
-            base | {"algorithm": "b"} | failure_row("hang", "killed", 20.0)]
+            base | {"algorithm": "a", "index": 2} | judge(EX1, compiled, ref1, 2.5),
+            base | {"algorithm": "b"} | failure_row("hang", "killed", 20.0),
+            base | {"algorithm": "b", "index": 1} | failure_row("stopped", "alarm", 1.3)]
     t = summarize(frame(rows)).set_index(["algorithm", "category"])
-    assert t.loc[("a", "all"), "grasps"] == 2 and t.loc[("a", "mu"), "false_opt"] == 1
-    assert t.loc[("a", "all"), "hangs"] == 1 and t.loc[("a", "all"), "late"] == 1
+    assert t.loc[("a", "all"), "grasps"] == 3 and t.loc[("a", "mu"), "false_opt"] == 1
+    assert t.loc[("a", "all"), "hangs"] == 2 and t.loc[("a", "all"), "late"] == 1
+    assert t.loc[("b", "all"), "stopped"] == 1 and t.loc[("b", "all"), "late"] == 1
     assert t.loc[("b", "all"), "killed"] == 1 and t.loc[("b", "all"), "hangs"] == 1
-    assert t.loc[("a", "all"), "hard"] == 2 and t.loc[("a", "all"), "hard_solved_%"] == 50.0
+    assert t.loc[("a", "all"), "hard"] == 3 and t.loc[("a", "all"), "hard_solved_%"] == 66.6
     w = worst(frame(rows))
     assert set(w) == {"a", "b"} and "false optimal" in w["a"][0] and "hang" in w["b"][0]
 
