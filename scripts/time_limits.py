@@ -31,7 +31,7 @@ if str(SRC) not in sys.path:
     sys.path.insert(0, str(SRC))
 
 from gfobench import algorithms  # noqa: E402
-from gfobench.algorithms.base import LATE_FACTOR, LATE_SLACK_S, contract_s  # noqa: E402
+from gfobench.algorithms.alarm import LATE_FACTOR, LATE_SLACK_S, contract_s  # noqa: E402
 from gfobench.problems.generators import SCALING_CONTACTS, generate  # noqa: E402
 from gfobench.threads import limit_threads  # noqa: E402
 

@@ -7,8 +7,7 @@ import signal
 
 import pytest
 
-from gfobench.algorithms import base
-from gfobench.bench import alarm
+from gfobench.algorithms import alarm
 
 pytestmark = pytest.mark.skipif(not alarm.AVAILABLE, reason="no interval timer")
 
@@ -19,7 +18,7 @@ def _armed() -> float:
 
 def test_the_alarm_is_armed_at_the_contract_and_disarmed_after():
     with alarm.alarm(10.0):
-        assert 11.0 < _armed() <= base.contract_s(10.0)  # 12.005 s, a little run down
+        assert 11.0 < _armed() <= alarm.contract_s(10.0)  # 12.005 s, a little run down
     assert _armed() == 0.0
 
 
@@ -32,7 +31,7 @@ def test_no_alarm_without_a_limit_to_speak_of():
 def test_an_inner_solve_keeps_the_outer_alarm():
     with alarm.alarm(10.0):
         with alarm.alarm(100.0):
-            assert _armed() <= base.contract_s(10.0)
+            assert _armed() <= alarm.contract_s(10.0)
         assert _armed() > 11.0  # the inner block did not disarm the outer one
     assert _armed() == 0.0
 
@@ -42,20 +41,18 @@ def test_the_harness_arms_it_around_run_only_when_a_time_limit_is_given(monkeypa
     from gfobench.problems.paper import example1
 
     seen: list[float] = []
-    monkeypatch.setattr(base, "_online_guard", None)
-    solver = algorithms.get("liu-li")
+    real = alarm.alarm
 
     def spy(time_limit: float):
         seen.append(time_limit)
-        return alarm.alarm(time_limit)
+        return real(time_limit)
 
-    base.set_online_guard(spy)
-    try:
-        assert solver.solve(example1(), time_limit=600.0).ok and _armed() == 0.0
-        solver.solve(example1())  # no limit: no alarm
-        with alarm.paused():
-            solver.solve(example1(), time_limit=3.0)
-        assert base._online_guard is spy
-    finally:
-        base.set_online_guard(None)
+    solver = algorithms.get("liu-li")
+    solver.solve(example1(), time_limit=600.0)  # not installed: no alarm
+    monkeypatch.setattr(alarm, "alarm", spy)
+    monkeypatch.setattr(alarm, "_installed", True)  # as in a worker (SIGALRM is default here)
+    assert solver.solve(example1(), time_limit=600.0).ok and _armed() == 0.0
+    solver.solve(example1())  # no limit: no alarm
+    with alarm.paused():
+        solver.solve(example1(), time_limit=3.0)
     assert seen == [600.0]

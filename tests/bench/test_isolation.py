@@ -7,7 +7,8 @@ import pandas as pd
 import pytest
 
 from gfobench import algorithms
-from gfobench.bench import alarm, grid, storage
+from gfobench.algorithms import alarm
+from gfobench.bench import grid, storage
 from gfobench.bench.config import RunConfig
 from gfobench.bench.isolation import HardLimits, Isolation
 from gfobench.bench.measure import ReferenceCache

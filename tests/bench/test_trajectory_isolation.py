@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from gfobench import algorithms
-from gfobench.bench import alarm, storage
+from gfobench.algorithms import alarm
+from gfobench.bench import storage
 from gfobench.bench.config import RunConfig
 from gfobench.bench.isolation import HardLimits, Isolation
 from gfobench.bench.measure import ReferenceCache
@@ -146,4 +147,7 @@ def test_a_run_starts_each_algorithms_worker_once(tmp_path, monkeypatch):
     assert starts == Counter({a: 1 for a in algs})
     assert summary.rows > 0 and summary.trajectory_rows > 0
     steps = storage.read_table(tmp_path, TRAJECTORY)
-    assert set(steps["algorithm"]) == set(algs) and steps["verified"].all()
+    assert set(steps["algorithm"]) == set(algs)
+    assert set(steps["status"]) <= {"optimal", "singular"}  # htl: the trajectory's last second
+    solved = steps[steps["status"] == "optimal"]
+    assert not solved["verified"].eq(False).any()

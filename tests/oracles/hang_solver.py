@@ -59,28 +59,26 @@ def _spare(solver: Solver, problem) -> bool:
     return True
 
 
-class LateHangSolver(HangSolver):
+class _SparesItsWarmUp:
+    """Returns on its first real grasp in a process (a warm-up's), then does its base's."""
+
+    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
+        if _spare(self, problem):  # type: ignore[arg-type]
+            return RunOutput(Status.FAILED, message="spared")
+        return super().run(problem, offline, start=start,  # type: ignore[misc]
+                           tol=tol, max_iter=max_iter, deadline=deadline)
+
+
+class LateHangSolver(_SparesItsWarmUp, HangSolver):
     name = "late-hang"
     description = "returns on its first real grasp in a process (a warm-up), then sleeps"
     spared = 0
 
-    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
-        if _spare(self, problem):
-            return RunOutput(Status.FAILED, message="spared")
-        return HangSolver.run(self, problem, offline, start=start, tol=tol,
-                              max_iter=max_iter, deadline=deadline)
 
-
-class LateSpinSolver(SpinSolver):
+class LateSpinSolver(_SparesItsWarmUp, SpinSolver):
     name = "late-spin"
     description = "returns on its first real grasp in a process (a warm-up), then spins"
     spared = 0
-
-    def run(self, problem, offline, *, start, tol, max_iter, deadline) -> RunOutput:
-        if _spare(self, problem):
-            return RunOutput(Status.FAILED, message="spared")
-        return SpinSolver.run(self, problem, offline, start=start, tol=tol,
-                              max_iter=max_iter, deadline=deadline)
 
 
 class CrashSolver(HangSolver):

@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from gfobench.bench import alarm
+from gfobench.algorithms import alarm
 from gfobench.problems.closure import force_closure
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.fuzz import (

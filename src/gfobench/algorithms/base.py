@@ -1,11 +1,10 @@
 """The one solver interface: every algorithm is a Solver returning a SolveResult.
 
-The harness (``Solver.solve``) owns timing, the common objective and error handling, so an
-algorithm module only implements ``setup`` (off-line, reusable across problems with the same
-contact models) and ``run`` (on-line).  Only ``setup`` and ``run`` are on the clock.
+The harness (``Solver.solve``) owns timing, the common objective and error handling: an
+algorithm implements ``setup`` (off-line, reusable across problems of the same contact
+models) and ``run`` (on-line, under the worker's alarm in a run).  Only those are timed.
 
-Options are declared (``Solver.OPTIONS``, :class:`Option`) and checked when a solver is
-built: an unknown or mistyped option raises :class:`~gfobench.errors.InvalidOption`.
+Options are declared (``Solver.OPTIONS``) and checked when a solver is built (InvalidOption).
 
 Cache rule: off-line data a solver derives from a problem goes through
 ``Solver.cached_offline`` (bounded, per instance, keyed by ``problem.model_key``).  A
@@ -19,13 +18,13 @@ import math
 import time
 from abc import ABC, abstractmethod
 from collections.abc import Callable
-from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Any, ClassVar
 
 import numpy as np
 
+from gfobench.algorithms import alarm
 from gfobench.algorithms.claims import measures, refuted
 from gfobench.certificate import check_certificate
 from gfobench.errors import InvalidOption
@@ -131,9 +130,8 @@ class SolveResult:
     algorithm's own count; ``setup_s`` / ``solve_s``: off-line / on-line seconds;
     ``history``: per-iterate phi and lambda_min (solvers built with ``record=True``);
     ``certificate``: for ``infeasible`` from a certifying solver, a wrench-space w with
-    G^T w in the dual cones and w . f_o < 0; ``y``: null-space coordinates, x = x0 + V y
-    (from the solvers that work in y, for a problem solved in its own units; None after
-    the nondimensional twin: ``problem.V.T @ (x - problem.x0)``).
+    G^T w in the dual cones and w . f_o < 0; ``y``: x = x0 + V y from solvers in y on a
+    problem in its own units (else None: ``problem.V.T @ (x - problem.x0)``).
 
     The result also carries what its solver claims about it, so that ``gfobench.verify``
     judges it by those claims: ``maxdet`` (x minimizes phi), ``strict`` (x strictly inside
@@ -168,31 +166,6 @@ class SolveResult:
         """The solve did what it claims: optimal forces, or a feasible point from a
         feasibility-only method."""
         return self.status in (Status.OPTIMAL, Status.FEASIBLE)
-
-
-LATE_FACTOR = 1.2  # a solve with time limit T returns within LATE_FACTOR T + LATE_SLACK_S
-LATE_SLACK_S = 0.005
-
-
-def contract_s(time_limit: float) -> float:
-    """The wall time a solve with ``time_limit`` T may take (issue 10): 1.2 T + 5 ms."""
-    return LATE_FACTOR * time_limit + LATE_SLACK_S
-
-
-#: put around every on-line part (``run``) that has a time limit, in this process: a
-#: context-manager factory of the time limit (bench/alarm.py sets it in worker processes)
-OnlineGuard = Callable[[float], AbstractContextManager[Any]]
-_online_guard: OnlineGuard | None = None
-
-
-def set_online_guard(guard: OnlineGuard | None) -> None:
-    """Wrap every timed ``run`` with a time limit in ``guard(time_limit)`` (None: none)."""
-    global _online_guard
-    _online_guard = guard
-
-
-def online_guard() -> OnlineGuard | None:
-    return _online_guard
 
 
 class Deadline:
@@ -283,10 +256,6 @@ class Solver(ABC):
         ``problem.model_key``, e.g. with ``cached_offline``).  Default: nothing."""
         return None
 
-    def clear_offline(self) -> None:
-        """Forget every cached off-line setup (and what it learned of the solver's cost)."""
-        self._offline_cache.clear()
-
     def cached_offline(self, problem: GraspProblem, build: Callable[[GraspProblem], Any]) -> Any:
         """``build(problem)`` once per ``problem.model_key``; the oldest entry goes when full."""
         cache = self._offline_cache
@@ -329,14 +298,12 @@ class Solver(ABC):
         tol = self.default_tol if tol is None else float(tol)
         max_iter = self.default_max_iter if max_iter is None else int(max_iter)
         twin, units = (problem, None) if self.scales_itself else nondimensional(problem)
-        guard = nullcontext() if _online_guard is None or time_limit is None else (
-            _online_guard(time_limit))
         t0 = time.perf_counter()
         try:
             offline = self.setup(twin)
             t1 = time.perf_counter()
             x_start = units.to_twin(start) if units is not None else start
-            with guard:
+            with alarm.guard(time_limit):  # the worker's alarm, where one is installed
                 out = self.run(twin, offline, start=x_start, tol=tol, max_iter=max_iter,
                                deadline=Deadline(time_limit))
                 t2 = time.perf_counter()

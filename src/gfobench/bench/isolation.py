@@ -10,7 +10,7 @@ repetition, each ``SolveResult`` sent as soon as it is measured; the next timed 
 the parent has checked it, so no check runs beside a timed solve.  Timing stays in the
 child (the harness's clock); the parent keeps references, checks and rows.
 
-In the worker every timed solve runs under its alarm (bench/alarm.py): a solve still
+In the worker every timed solve runs under its alarm (algorithms/alarm.py): a solve still
 running at ``1.2 T + 5 ms`` (T the setting's time limit) ends the worker at once, and the
 parent records a ``time_limit`` result saying it was stopped there.  Behind the alarm, the
 parent waits for each result at most ``HardLimits.hard(setting)``; for the first
@@ -28,18 +28,18 @@ import math
 import multiprocessing as mp
 import os
 import time
-import warnings
 from collections.abc import Callable, Generator, Iterator, Sequence
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from typing import Any
 
 from gfobench import algorithms
-from gfobench.algorithms.base import Solver, SolveResult, Status, contract_s
-from gfobench.bench import alarm
-from gfobench.bench.measure import measure
+from gfobench.algorithms import alarm
+from gfobench.algorithms.alarm import contract_s
+from gfobench.algorithms.base import Solver, SolveResult, Status
+from gfobench.bench.serve import serve
 from gfobench.bench.settings import Setting
-from gfobench.bench.trajectory import StepOut, local_steps
+from gfobench.bench.trajectory import StepOut
 from gfobench.problems.problem import GraspProblem
 from gfobench.problems.trajectory import Trajectory
 
@@ -105,41 +105,6 @@ def can_isolate() -> bool:
     return not mp.current_process().daemon
 
 
-def _serve(conn: Connection, name: str, factory: Factory, stop_late: bool = True) -> None:
-    """The worker: build, warm up, say ready, then answer requests until None."""
-    warnings.simplefilter("ignore")  # the solvers' warnings: their statuses say it
-    from gfobench.problems.paper import example1
-    from gfobench.threads import limit_threads
-
-    solver = factory(name)
-    limit_threads()
-    solver.solve(example1(), time_limit=1.0)
-    limit_threads()  # again: the first solve loads the conic solvers' OpenMP
-    if stop_late:
-        alarm.install()  # from now on a timed solve past 1.2 T + 5 ms ends this process
-    conn.send(("ready", os.getpid()))
-    while (request := conn.recv()) is not None:
-        if request[0] == "steps":  # a trajectory pass: a step, then wait for "next"
-            solver.clear_offline()  # as in a fresh worker: none of the grid's history
-            try:
-                for out in local_steps(solver, *request[1:]):
-                    conn.send(("step", out))
-                    if conn.recv() != "next":
-                        break
-            except Exception as exc:  # the harness's fault, not a hang: said, not fatal
-                conn.send(("error", f"{type(exc).__name__}: {exc}"))
-            continue
-        problem, setting, warmup, reps = request
-        problem.prepare()  # grasp data off the clock
-        with alarm.paused():  # a warm-up absorbs first-call costs: the hard limit bounds it
-            for _ in range(warmup):
-                measure(solver, problem, setting)
-        for i, r in enumerate(reps):
-            if i:
-                conn.recv()  # the parent has checked the last result: no solve beside it
-            conn.send(("result", r, measure(solver, problem, setting)))
-
-
 def _aborted(name: str, status: Status, message: str, solve_s: float = math.nan
              ) -> SolveResult:
     return SolveResult(name, status, None, message=message, solve_s=solve_s)
@@ -167,7 +132,7 @@ class Worker:
         for var in THREAD_VARS:
             os.environ.setdefault(var, "1")
         parent, child = self.ctx.Pipe()
-        self.process = self.ctx.Process(target=_serve, args=(child, self.name, self.factory,
+        self.process = self.ctx.Process(target=serve, args=(child, self.name, self.factory,
                                               self.limits.stop_late),
                                         daemon=True, name=f"gfobench-{self.name}")
         self.process.start()

@@ -27,8 +27,9 @@ from pathlib import Path
 
 import numpy as np
 
+from gfobench.algorithms import alarm
 from gfobench.algorithms.base import Solver, SolveResult
-from gfobench.bench import alarm, storage
+from gfobench.bench import storage
 from gfobench.bench.measure import Check, ReferenceCache, check, gc_paused
 from gfobench.bench.schema import TRAJECTORY
 from gfobench.bench.settings import Setting

@@ -8,7 +8,7 @@ worker killed and restarted: the solve is recorded as ``hang`` (a died worker: `
 the reference as "no reference", and the grasp's remaining algorithms go to the next free
 worker.  So a foreign solver hanging inside one call costs at most ``kill_after`` seconds
 and never a row.  With ``stop_late`` (the default) each worker also runs its solves under
-the alarm of bench/alarm.py: a solve still running at ``1.2 T + 5 ms`` ends the worker at
+the alarm of algorithms/alarm.py: a solve still running at ``1.2 T + 5 ms`` ends the worker at
 once and is recorded as ``stopped`` (the contract of issue 10: every solve returns in time
 or is stopped), the watchdog staying behind it for the rest.
 
@@ -33,8 +33,8 @@ from typing import Any
 
 import numpy as np
 
+from gfobench.algorithms import alarm
 from gfobench.algorithms import get as get_solver
-from gfobench.bench import alarm
 from gfobench.problems.contact import Contact
 from gfobench.problems.fuzz import fuzz_grasp
 from gfobench.problems.paper import example1

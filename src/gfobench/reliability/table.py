@@ -8,7 +8,7 @@ from typing import Any
 
 import pandas as pd
 
-from gfobench.algorithms.base import contract_s
+from gfobench.algorithms.alarm import contract_s
 
 #: columns of the table: name -> what it counts (over the rows of one algorithm/category)
 COLUMNS = {

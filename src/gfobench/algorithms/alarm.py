@@ -4,13 +4,13 @@ A foreign solver can block inside one C call past its time limit (proxsuite has 
 limit; cvxpy and SCS overshoot on a loaded machine).  In a worker process made for it (the
 grid's and the trajectory's workers, bench/isolation.py; the fuzz's, reliability/pool.py),
 ``install()`` puts an alarm around every on-line solve with a time limit T
-(``algorithms.base.set_online_guard``): ``ITIMER_REAL`` armed at ``contract_s(T)`` when
+(``Solver.solve`` asks ``guard(T)``): ``ITIMER_REAL`` armed at ``contract_s(T)`` when
 ``run`` starts, disarmed when it returns, with SIGALRM at its default action.  The kernel
 then ends the process at the contract's time whatever the process is doing (no Python
 handler has to run, so a call that holds the GIL is stopped too).  The parent reads the exit
 code ``-SIGALRM`` (``stopped``) as "stopped at its time limit": a ``time_limit`` result
-saying so, and a fresh worker for the next solve.  So every solve in ``gfobench run``
-returns within ``1.2 T + 5 ms`` of its own clock or is stopped there and recorded.
+saying so, and a fresh worker for the next solve.  So every timed solve in a worker returns
+within ``1.2 T + 5 ms`` of its own clock or is stopped there and recorded.
 
 Never installed in a process that is not a dedicated worker (the CLI, a dask worker, a
 user's program): SIGALRM would end it.  So not under it: ``--in-process`` runs, the
@@ -26,13 +26,29 @@ from __future__ import annotations
 
 import signal
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager, nullcontext
+from typing import Any
 
-from gfobench.algorithms import base
-from gfobench.algorithms.base import contract_s, set_online_guard
-
+LATE_FACTOR = 1.2  # a solve with time limit T returns within LATE_FACTOR T + LATE_SLACK_S
+LATE_SLACK_S = 0.005
 AVAILABLE = hasattr(signal, "setitimer")  # POSIX; elsewhere only the parent's hard limit
 MAX_S = 1e8  # s: a longer time limit is no limit (setitimer overflows near 1e10 s)
+
+_installed = False  # this process is a dedicated worker (``install``)
+_paused = 0  # depth of ``paused`` blocks
+
+
+def contract_s(time_limit: float) -> float:
+    """The wall time a solve with ``time_limit`` T may take (issue 10): 1.2 T + 5 ms."""
+    return LATE_FACTOR * time_limit + LATE_SLACK_S
+
+
+def guard(time_limit: float | None) -> AbstractContextManager[Any]:
+    """What ``Solver.solve`` puts around ``run``: the alarm in an installed worker (outside
+    ``paused``) when there is a time limit, else nothing."""
+    if not _installed or _paused or time_limit is None:
+        return nullcontext()
+    return alarm(time_limit)
 
 
 @contextmanager
@@ -53,11 +69,12 @@ def alarm(time_limit: float) -> Iterator[None]:
 def install() -> bool:
     """Arm the alarm around every timed solve of this (worker) process; False where the
     platform has no interval timer."""
+    global _installed
     if not AVAILABLE:
         return False
     signal.signal(signal.SIGALRM, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGALRM})  # blocked: no alarm
-    set_online_guard(alarm)
+    _installed = True
     return True
 
 
@@ -65,12 +82,12 @@ def install() -> bool:
 def paused() -> Iterator[None]:
     """No alarm armed by a solve in this block (a warm-up; a reference computation's own
     solves, which are not under test); an alarm already armed keeps running."""
-    guard = base.online_guard()
-    set_online_guard(None)
+    global _paused
+    _paused += 1
     try:
         yield
     finally:
-        set_online_guard(guard)
+        _paused -= 1
 
 
 def stopped(exitcode: int | None) -> bool:
