@@ -233,3 +233,19 @@ def test_near_singular_grasps_are_at_their_stated_distance():
     traj = [p for p in ps if "trajectory" in p.name]
     assert [distance_of(p.name) for p in traj] == [("dt", t) for t in TIME_TO_END]
     assert not traj[0].singular and traj[-1].singular  # 1 ms before the symmetric end
+
+
+def test_closure_margin_is_the_lmi_of_its_definition():
+    """The SOC(4) form of closure.py against max lambda_min(Q(x)) as a PSD-cone LMI, on
+    force-closure, singular, infeasible and fuzz grasps (FPC, PCWF, SFCE, mixed)."""
+    from gfobench.problems.closure import closure_margin
+    from gfobench.problems.fuzz import fuzz_grasps
+    from oracles.closure_lmi import lmi_closure_margin
+
+    ps = (generate("random", 6, seed=4) + generate("singular", 3, seed=4)
+          + generate("infeasible", 3, seed=4) + [p for _, p in fuzz_grasps(24, seed=8)])
+    margins = [(closure_margin(p), lmi_closure_margin(p)) for p in ps]
+    assert sum(m > 1e-3 for m, _ in margins) >= 9  # the test sees force-closure grasps
+    assert sum(m < 1e-6 for m, _ in margins) >= 3  # ... and grasps that are not
+    for p, (m, ref) in zip(ps, margins, strict=True):
+        assert m == pytest.approx(ref, abs=1e-6 * max(1.0, float(np.max(p.mu)))), p.name

@@ -1,6 +1,6 @@
 """Force closure (Remark 1): rank G = 6 and an internal force strictly inside every cone.
 
-Decided by one LMI feasibility problem (cvxpy + Clarabel), not by sampling:
+Decided by one conic feasibility problem (Clarabel), not by sampling:
 
     t* = max t  s.t.  Q_i(x) - t I >= 0 for every contact,  G x = 0,  x_n <= 1,
 
@@ -8,57 +8,56 @@ and the grasp is force closure iff rank G = 6 and t* > ``TOL``.  The bound on x_
 the homogeneous problem bounded; t = 0 at x = 0 keeps it feasible.
 
 Every block Q_i(x_i) is the arrow matrix [[z_n I, w], [w^T, z_n]] of z = D x (D: mu on x_n,
-mu / mu_t on x_tau, 1 elsewhere; conventions.md section 2).  Each contact gets the 4 x 4 arrow
-of (z_t1, z_t2, z_n, z_tau), the components its model lacks held at 0 (which leaves the
-block's eigenvalues those of Q_i), so the cvxpy problem depends only on the number of
-contacts k: it is built once per k and re-solved for every grasp with three Parameters:
-A (6 x 4k, orthonormal rows spanning the rows of G D^-1, so A z = 0 iff G x = 0), the mask
-of absent components, and the bounds z_n <= mu_i (x_n <= 1).
+mu / mu_t on x_tau, 1 elsewhere; conventions.md section 2), whose eigenvalues are z_n
+(repeated) and z_n +- ||w||: Q_i - t I >= 0 iff z_n - t >= ||w||, a second-order cone.
+Each contact gets the 4 slots (z_t1, z_t2, z_n, z_tau), the components its model lacks
+held at 0 (which leaves lambda_min that of Q_i), and the cone (z_n - t, z_t1, z_t2, z_tau)
+in SOC(4); A (6 x 4k, orthonormal rows spanning the rows of G D^-1) gives A z = 0 iff
+G x = 0.  In Clarabel's form ``M v + s = b, s in K`` with v = (z, t): the zero cone
+(A z = 0, absent slots 0), the bounds z_n <= mu_i (x_n <= 1), then k SOC(4).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from functools import lru_cache
-
-import cvxpy as cp
+import clarabel
 import numpy as np
+import scipy.sparse as sp
 
 from gfobench.errors import GfobenchError, InvalidProblem
 from gfobench.problems.contact import ContactModel
 from gfobench.problems.problem import GraspProblem
 
 TOL = 1e-6  # t* above this (in N, with x_n <= 1) means an internal force inside every cone
-MAX_CACHED = 64  # cvxpy problems kept, one per number of contacts
 
 
-@dataclass(frozen=True, eq=False)
-class _ClosureLMI:
-    """The cached cvxpy problem for k contacts."""
-
-    problem: cp.Problem
-    A: cp.Parameter  # (6, 4k)
-    absent: cp.Parameter  # (4k,), 1 on the components a contact's model lacks
-    cap: cp.Parameter  # (k,), upper bound of z_n = mu_i x_n
-    t: cp.Variable
-
-
-def _arrow(z: cp.Expression, t: cp.Variable, o: int) -> cp.Expression:
-    """Q_i - t I: the 4 x 4 arrow of z[o:o + 4] = (z_t1, z_t2, z_n, z_tau), minus t I."""
-    d = z[o + 2] - t
-    w = [z[o], z[o + 1], z[o + 3]]
-    return cp.bmat([[d, 0, 0, w[0]], [0, d, 0, w[1]], [0, 0, d, w[2]], [*w, d]])
-
-
-@lru_cache(maxsize=MAX_CACHED)
-def _closure_lmi(k: int) -> _ClosureLMI:
-    """max t s.t. Q_i(z) - t I >= 0, A z = 0, absent components 0, z_n <= cap."""
-    z, t = cp.Variable(4 * k), cp.Variable()
-    A, cap = cp.Parameter((6, 4 * k)), cp.Parameter(k, nonneg=True)
-    absent = cp.Parameter(4 * k, nonneg=True)
-    cons = [A @ z == 0, cp.multiply(absent, z) == 0, z[2::4] <= cap]
-    cons += [_arrow(z, t, 4 * i) >> 0 for i in range(k)]
-    return _ClosureLMI(cp.Problem(cp.Maximize(t), cons), A, absent, cap, t)
+def _margin_socp(A: np.ndarray, absent: np.ndarray, cap: np.ndarray) -> float:
+    """max t s.t. (z_n - t, z_t1, z_t2, z_tau) in SOC(4) per contact, A z = 0, absent
+    slots 0, z_n <= cap (z_n: slot 4 i + 2); t* by Clarabel with its default settings."""
+    k = cap.size
+    nz, t = 4 * k, 4 * k  # z is v[:4k], t is v[4k]
+    gone = np.flatnonzero(absent)
+    normal = 4 * np.arange(k) + 2
+    soc = np.zeros((nz, nz + 1))
+    soc[np.arange(nz), np.arange(nz)] = -1.0  # s = -(z slots), reordered below
+    order = (4 * np.arange(k)[:, None] + np.array([2, 0, 1, 3])).ravel()  # z_n first
+    soc = soc[order]
+    soc[4 * np.arange(k), t] = 1.0  # s_0 = t - ... -> -(z_n - t)
+    M = np.vstack([np.hstack([A, np.zeros((6, 1))]),
+                   np.eye(nz + 1)[gone],
+                   np.eye(nz + 1)[normal],
+                   soc])
+    b = np.concatenate([np.zeros(6 + gone.size), cap, np.zeros(nz)])
+    cones = [clarabel.ZeroConeT(6 + gone.size), clarabel.NonnegativeConeT(k),
+             *[clarabel.SecondOrderConeT(4) for _ in range(k)]]
+    q = np.zeros(nz + 1)
+    q[t] = -1.0
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    sol = clarabel.DefaultSolver(sp.csc_matrix((nz + 1, nz + 1)), q, sp.csc_matrix(M), b,
+                                 cones, settings).solve()
+    if str(sol.status) not in ("Solved", "AlmostSolved"):
+        raise GfobenchError(f"force-closure problem ended with status {sol.status}")
+    return float(sol.x[t])
 
 
 def _slots(problem: GraspProblem) -> tuple[np.ndarray, np.ndarray]:
@@ -96,17 +95,7 @@ def closure_margin(problem: GraspProblem) -> float:
         raise InvalidProblem(f"{problem.name}: grasp data not finite (numbers too large)")
     absent = np.ones(4 * k)
     absent[slots] = 0.0
-    lmi = _closure_lmi(k)
-    lmi.A.value = A
-    lmi.absent.value = absent
-    lmi.cap.value = cap / scale
-    try:
-        lmi.problem.solve(solver=cp.CLARABEL)
-    except cp.SolverError as exc:
-        raise GfobenchError(f"force-closure LMI failed: {exc}") from None
-    if lmi.problem.status not in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE) or lmi.t.value is None:
-        raise GfobenchError(f"force-closure LMI ended with status {lmi.problem.status}")
-    return max(float(lmi.t.value), 0.0) * scale
+    return max(_margin_socp(A, absent, cap / scale), 0.0) * scale
 
 
 def force_closure(problem: GraspProblem, tol: float = TOL) -> bool:
