@@ -58,6 +58,8 @@ class RunConfig:
     control_period_s: float = 0.070
     trajectory_cap_s: float = 8.0
     time_limit_cap: float | None = None  # caps every setting's time limit (--quick)
+    liqin_repeat: int = 21  # Li-Qin's table: interleaved calls per median (bench/liqin.py)
+    public_rounds: int = 30  # the public calls' rounds (bench/public_calls.py)
     quick: bool = False
     #: the user's problem files or directories of them (``--problems``): the set "user"
     problems: tuple[str, ...] = ()

@@ -58,16 +58,16 @@ def interleaved(fs: dict[str, Callable[[], object]], repeat: int = REPEAT
     return out
 
 
-def _one(model: str, k: int, full_solver, lq_solver) -> dict:
+def _one(model: str, k: int, full_solver, lq_solver, repeat: int) -> dict:
     p = sphere_hand(k, model).prepare()
     off = liqin_offline(p)
     st = off.structure
     G, _ = balance_rows(p)
     B2 = balance_matrix(st, G)
     proj = interleaved({"full": lambda: full_projection(st.B1, B2, Deadline(None)),
-                        "liqin": lambda: liqin_projection(off, B2)})
+                        "liqin": lambda: liqin_projection(off, B2)}, repeat)
     solve = interleaved({"full": lambda: full_solver.solve(p, tol=1e-6),
-                         "liqin": lambda: lq_solver.solve(p, tol=1e-6)})
+                         "liqin": lambda: lq_solver.solve(p, tol=1e-6)}, repeat)
     statuses = {str(full_solver.solve(p, tol=1e-6).status),
                 str(lq_solver.solve(p, tol=1e-6).status)}
     return {"model": model, "fingers": k, "l": st.l0 ** 2,
@@ -80,14 +80,16 @@ def _one(model: str, k: int, full_solver, lq_solver) -> dict:
                         "solve_full_s": solve["full"], "solve_liqin_s": solve["liqin"]}}
 
 
-def measure() -> list[dict]:
+def measure(repeat: int = REPEAT) -> list[dict]:
+    """Every row, each time the median of ``repeat`` interleaved calls."""
     full_solver, lq_solver = algorithms.get("bhm"), algorithms.get("bhm-liqin")
-    rows = [_one(REF39_MODEL, REF39_FINGERS, full_solver, lq_solver) | {"ref39": REF39}]
-    return rows + [_one(model, k, full_solver, lq_solver) for model in MODELS
+    rows = [_one(REF39_MODEL, REF39_FINGERS, full_solver, lq_solver, repeat)
+            | {"ref39": REF39}]
+    return rows + [_one(model, k, full_solver, lq_solver, repeat) for model in MODELS
                    for k in FINGERS]
 
 
-def collect(out: Path, rerun: bool, algs: list[str]) -> None:
+def collect(out: Path, rerun: bool, algs: list[str], repeat: int = REPEAT) -> None:
     path = Path(out) / LIQIN
     if {"bhm", "bhm-liqin"} <= set(algs) and (rerun or not path.exists()):
-        write_json({"rows": measure()}, path)
+        write_json({"rows": measure(repeat), "repeat": repeat}, path)

@@ -207,10 +207,10 @@ def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
         if "paper" in config.sets:
             collect_paper_numbers(out, config.rerun)
             progress.update("Li-Qin against the number of fingers")
-            collect_liqin(out, config.rerun, algs)
+            collect_liqin(out, config.rerun, algs, repeat=config.liqin_repeat)
         if "maxdet-kkt" in algs:
             progress.update("the public calls on the user's clock")
-            collect_public_calls(out, config.rerun, rounds=6 if config.quick else 30)
+            collect_public_calls(out, config.rerun, rounds=config.public_rounds)
         calibration.take()
         progress.update("done")
         finished = True

@@ -8,10 +8,12 @@ from pathlib import Path
 
 from gfobench.errors import UsageError
 
-#: the smoke test: its time goes mostly to one worker process per algorithm (start, import,
-#: warm-up: ~1/3) and the trajectory passes (4 per algorithm, each cut at the cap)
-QUICK = {"count": 1, "scaling_count": 1, "near_singular_count": 1, "repeat": 3,
-         "settings": ("mid",), "trajectory_cap_s": 0.2, "time_limit_cap": 0.25}
+#: the smoke test: every set, algorithm and experiment at the smallest size that fills every
+#: table (one problem per set and number of fingers, two repetitions, trajectory passes cut
+#: at 0.1 s); about a minute with the kernels cached (results/README.md)
+QUICK = {"count": 1, "scaling_count": 1, "near_singular_count": 1, "repeat": 2,
+         "settings": ("mid",), "trajectory_cap_s": 0.1, "time_limit_cap": 0.25,
+         "liqin_repeat": 7, "public_rounds": 3}
 
 
 def add_parser(subparsers) -> None:
