@@ -266,3 +266,26 @@ def test_the_one_call_solve_returns_what_the_judged_path_returns():
                 if va is not None:
                     assert np.array_equal(va, vb), (p.name, f)
     assert {"optimal", "infeasible"} <= seen
+
+
+def test_a_ragged_batch_of_fuzz_grasps_equals_one_solve_per_grasp():
+    """One compiled call for grasps of 1 to 8 contacts of every model mix (FPC, PCWF, SFCE),
+    duplicated and shuffled, serial and parallel: as Solver.solve grasp by grasp."""
+    from gfobench.problems.fuzz import fuzz_grasps
+
+    rng = np.random.default_rng(11)
+    ps = [p for _, p in fuzz_grasps(60, seed=13)]
+    ps = [ps[i] for i in rng.permutation(len(ps) + 10) % len(ps)]
+    assert len({p.k for p in ps}) >= 5 and len({p.model_key[0] for p in ps}) >= 20
+    for parallel in (False, True):
+        b = solve_batch(ps, tol=1e-6, parallel=parallel)
+        for i, p in enumerate(ps):
+            r = _kkt(p)
+            assert b.status[i] == r.status, (i, p.name)
+            assert np.isnan(b.x[i, p.n:]).all()
+            if r.x is None:
+                assert np.isnan(b.x[i]).all() and b.objective[i] == math.inf
+                continue
+            # (G from the kernel's grasp map, not numpy's: equal to round-off)
+            np.testing.assert_allclose(b.x[i, :p.n], r.x, rtol=1e-8,
+                                       atol=1e-8 * np.abs(r.x).max())

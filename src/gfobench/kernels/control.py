@@ -60,39 +60,44 @@ def control_step(P, N, T, f_o, e0, model, mu, c, off, tau, x, tol, max_iter, t_e
 
 
 @njit(cache=True)
-def _one(b, P, N, T, F, E0, model, MU, C, off, tau, X, tol, max_iter, INFO, W, NU, BAD,
-         CHK):
-    n = E0.shape[1]
+def _one(b, P, N, T, F, E0, MODEL, MU, C, OFF, TAU, NTAU, K, X, tol, max_iter, INFO, W, NU,
+         BAD, CHK):
+    """Grasp b of a batch: its k = K[b] contacts (rows b of the padded arrays), n =
+    OFF[b, k] forces in X[b, :n], its x_tau indices TAU[b, :NTAU[b]]."""
+    k = K[b]
+    model, off, n = MODEL[b, :k], OFF[b, : k + 1], OFF[b, k]
     G = np.empty((6, n))
-    frames = np.empty((model.shape[0], 3, 3))
+    frames = np.empty((k, 3, 3))
     bad = np.zeros(1, np.int64)
     rec = np.empty((0, n))
-    X[b, :] = 0.0
+    x = X[b, :n]
+    x[:] = 0.0
     CHK[b, :] = np.inf
-    code = grasp_map(P[b], N[b], T[b], model, off, G, frames, bad)
+    code = grasp_map(P[b, :k], N[b, :k], T[b, :k], model, off, G, frames, bad)
     if code != OK:
         BAD[b, 0], BAD[b, 1] = code, bad[0]
         return
-    solve_checked(G, F[b], E0[b], P[b], model, MU[b], C[b], off, tau, X[b], tol, max_iter,
-                  np.inf, rec, NU[b], W[b], INFO[b], CHK[b])
+    solve_checked(G, F[b], E0[b, :n], P[b, :k], model, MU[b, :k], C[b, :k], off,
+                  TAU[b, : NTAU[b]], x, tol, max_iter, np.inf, rec, NU[b], W[b], INFO[b],
+                  CHK[b])
 
 
 @njit(cache=True)
-def solve_many(P, N, T, F, E0, model, MU, C, off, tau, X, tol, max_iter, INFO, W, NU, BAD,
-               CHK):
-    """maxdet-kkt on B grasps of one list of contact models (codes ``model``), each with its
-    own friction (MU, C: (B, k)), weights E0, wrench and geometry, one after another;
-    CHK[b] is ``check``'s (CHECK_SIZE) of grasp b (inf where its data is bad)."""
+def solve_many(P, N, T, F, E0, MODEL, MU, C, OFF, TAU, NTAU, K, X, tol, max_iter, INFO, W,
+               NU, BAD, CHK):
+    """maxdet-kkt on B grasps, each with its own contacts (K[b] of them, models MODEL[b],
+    friction MU[b] and C[b] = mu / mu_t, offsets OFF[b]; arrays padded to the largest k
+    and n), weights E0[b], wrench F[b] and geometry, one after another; CHK[b] is
+    ``check``'s (CHECK_SIZE) of grasp b (inf where its data is bad)."""
     for b in range(P.shape[0]):
-        _one(b, P, N, T, F, E0, model, MU, C, off, tau, X, tol, max_iter, INFO, W, NU, BAD,
-             CHK)
+        _one(b, P, N, T, F, E0, MODEL, MU, C, OFF, TAU, NTAU, K, X, tol, max_iter, INFO, W,
+             NU, BAD, CHK)
 
 
 @njit(cache=True, parallel=True)
-def solve_many_parallel(P, N, T, F, E0, model, MU, C, off, tau, X, tol, max_iter, INFO, W,
-                        NU, BAD, CHK):
+def solve_many_parallel(P, N, T, F, E0, MODEL, MU, C, OFF, TAU, NTAU, K, X, tol, max_iter,
+                        INFO, W, NU, BAD, CHK):
     """solve_many on every core (numba prange)."""
     for b in prange(P.shape[0]):
-        _one(b, P, N, T, F, E0, model, MU, C, off, tau, X, tol, max_iter, INFO, W, NU, BAD,
-             CHK)
-
+        _one(b, P, N, T, F, E0, MODEL, MU, C, OFF, TAU, NTAU, K, X, tol, max_iter, INFO, W,
+             NU, BAD, CHK)

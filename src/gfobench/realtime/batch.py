@@ -28,13 +28,15 @@ from gfobench.kernels import claims as kclaims
 from gfobench.kernels import cones, kkt
 from gfobench.kernels.control import solve_many, solve_many_parallel
 from gfobench.kernels.grasp import OK
-from gfobench.problems.contact import Contact
-from gfobench.problems.flat import Flat, flatten, of_models
+from gfobench.problems.contact import Contact, ContactModel
+from gfobench.problems.flat import flatten
 from gfobench.problems.problem import GraspProblem
 
 #: status names indexed by the kernel's code; the last entry: bad grasp data
 _NAMES = np.array([KKT_STATUS[c] for c in range(len(KKT_STATUS))] + ["failed"], dtype=object)
 _NAN3 = np.full(3, np.nan)
+_SIZES = np.array([1, 3, 4], np.int64)  # n_i by model code (cones.FPC, PCWF, SFCE)
+_CODE = {m: cones.MODEL_CODE[m.value] for m in ContactModel}
 
 
 @dataclass
@@ -50,24 +52,95 @@ class BatchResult:
         return self.status.shape[0]
 
 
-def _kkt_arrays(P, N, T, F, E0, MU, C, fl: Flat, tol: float, max_iter: int, parallel: bool,
+@dataclass
+class Stacked:
+    """B grasps as the batch kernel's arrays, padded to the largest k and n (kernels.control
+    .solve_many): geometry P, N, T (B, k, 3) (T NaN: no tangent), wrenches F (B, 6),
+    weights E0 (B, n), per contact MODEL codes, MU and C = mu / mu_t (B, k), offsets OFF
+    (B, k + 1), the x_tau indices TAU (B, k) (the first NTAU[b] of row b), K[b] contacts."""
+
+    P: np.ndarray
+    N: np.ndarray
+    T: np.ndarray
+    F: np.ndarray
+    E0: np.ndarray
+    MODEL: np.ndarray
+    MU: np.ndarray
+    C: np.ndarray
+    OFF: np.ndarray
+    TAU: np.ndarray
+    NTAU: np.ndarray
+    K: np.ndarray
+
+    @property
+    def n(self) -> np.ndarray:
+        """(B,) the number of forces of each grasp."""
+        return self.OFF[np.arange(self.K.size), self.K]
+
+
+def _padded(v: np.ndarray, rows: np.ndarray, cols: np.ndarray, B: int, k: int,
+            fill: float = 0) -> np.ndarray:
+    """Per-contact values ``v`` (M, ...) as (B, k, ...), ``fill`` past each grasp's K[b]."""
+    if v.shape[0] == B * k:  # every grasp with k contacts: a reshape
+        return v.reshape(B, k, *v.shape[1:])
+    out = np.full((B, k, *v.shape[1:]), fill, v.dtype)
+    out[rows, cols] = v
+    return out
+
+
+def stack(problems: list[GraspProblem]) -> Stacked:
+    """The padded arrays of ``problems`` (any mix of contact models and sizes), in a few
+    passes over the contacts."""
+    B = len(problems)
+    K = np.array([p.k for p in problems], np.int64)
+    k = int(K.max())
+    contacts = [c for p in problems for c in p.contacts]
+    rows = np.repeat(np.arange(B), K)
+    cols = np.arange(len(contacts)) - np.repeat(np.cumsum(K) - K, K)
+    P = _padded(np.concatenate([c.position for c in contacts]).reshape(-1, 3), rows, cols, B, k)
+    N = _padded(np.concatenate([c.normal for c in contacts]).reshape(-1, 3), rows, cols, B, k)
+    T = _padded(np.concatenate([_NAN3 if c.tangent is None else c.tangent for c in contacts]
+                               ).reshape(-1, 3), rows, cols, B, k, np.nan)
+    MODEL = _padded(np.array([_CODE[c.model] for c in contacts], np.int64), rows, cols, B, k)
+    live = _padded(np.ones(len(contacts), bool), rows, cols, B, k)
+    sfce = live & (MODEL == cones.SFCE)
+    MU = _padded(np.array([c.mu for c in contacts]), rows, cols, B, k)
+    MT = _padded(np.array([c.mu_torsion or 1.0 for c in contacts]), rows, cols, B, k, 1.0)
+    C = np.where(sfce, MU / MT, 0.0)
+    size = np.where(live, _SIZES[MODEL], 0)
+    OFF = np.zeros((B, k + 1), np.int64)
+    np.cumsum(size, axis=1, out=OFF[:, 1:])
+    TAU = np.where(sfce, OFF[:, :-1] + 3, np.iinfo(np.int64).max)
+    TAU.sort(axis=1)  # row b: its SFCE contacts' x_tau indices first, in contact order
+    E0 = np.zeros((B, int(OFF[:, -1].max())))
+    normal = OFF[:, :-1] + np.where(MODEL == cones.FPC, 0, 2)
+    E0[rows, normal[rows, cols]] = 1.0  # default: 1 on every normal force
+    for b, p in enumerate(problems):
+        if p.e0 is not None:
+            E0[b] = 0.0
+            E0[b, :p.e0.size] = p.e0
+    F = np.concatenate([p.wrench for p in problems]).reshape(B, 6)
+    return Stacked(P, N, T, F, E0, MODEL, MU, C, OFF, TAU, sfce.sum(axis=1), K)
+
+
+def _kkt_arrays(st: Stacked, tol: float, max_iter: int, parallel: bool,
                 problem: Callable[[int], GraspProblem]) -> tuple[np.ndarray, ...]:
-    """maxdet-kkt on stacked grasps of one list of contact models (``fl``'s codes, offsets;
-    friction MU, C = mu / mu_t per grasp); ``problem(b)``: grasp b as a GraspProblem (built
-    only where the multipliers' gap bound is too loose)."""
-    B, n = P.shape[0], E0.shape[1]
+    """maxdet-kkt on the stacked grasps in one compiled call; ``problem(b)``: grasp b as a
+    GraspProblem (built only where a claim needs the Python check)."""
+    B, n = st.P.shape[0], st.E0.shape[1]
     X, INFO = np.zeros((B, n)), np.zeros((B, kkt.INFO_SIZE))
     W, NU, BAD = np.zeros((B, 6)), np.zeros((B, 6)), np.zeros((B, 2), np.int64)
     CHK = np.empty((B, kclaims.CHECK_SIZE))
     run = solve_many_parallel if parallel else solve_many
-    run(P, N, T, F, E0, fl.model, MU, C, fl.off, fl.tau, X, float(tol), int(max_iter), INFO,
-        W, NU, BAD, CHK)
+    run(st.P, st.N, st.T, st.F, st.E0, st.MODEL, st.MU, st.C, st.OFF, st.TAU, st.NTAU, st.K,
+        X, float(tol), int(max_iter), INFO, W, NU, BAD, CHK)
     codes = INFO[:, kkt.I_STATUS].astype(np.int64)
     codes[BAD[:, 0] != OK] = len(_NAMES) - 1
     status = _NAMES[codes]
     _judge(status, CHK, X, tol, problem)
     bad = status != "optimal"
     X[bad] = np.nan
+    X[np.arange(n) >= st.n[:, None]] = np.nan  # the padding of smaller grasps
     obj = CHK[:, kclaims.I_PHI].copy()
     obj[bad] = np.inf
     return X, status, INFO[:, kkt.I_ITER].astype(np.int64), obj
@@ -100,29 +173,6 @@ def _from_arrays(template: GraspProblem, P, N, T, F, b: int) -> GraspProblem:
     return GraspProblem(contacts, F[b], template.e0, f"{template.name} [{b}]")
 
 
-def _kkt_group(problems: list[GraspProblem], tol: float, max_iter: int,
-               parallel: bool) -> tuple[np.ndarray, ...]:
-    """The stacked arrays of problems with one list of contact models (their friction,
-    weights, wrenches and geometry their own), solved by ``_kkt_arrays``."""
-    B, k, p0 = len(problems), problems[0].k, problems[0]
-    contacts = [c for p in problems for c in p.contacts]
-    P = np.concatenate([c.position for c in contacts]).reshape(B, k, 3)  # (concatenate:
-    N = np.concatenate([c.normal for c in contacts]).reshape(B, k, 3)  # 30 % under np.array)
-    T = np.concatenate([_NAN3 if c.tangent is None else c.tangent for c in contacts]
-                       ).reshape(B, k, 3)
-    MU = np.array([c.mu for c in contacts]).reshape(B, k)
-    MT = np.array([c.mu_torsion or np.nan for c in contacts]).reshape(B, k)
-    fl = of_models(p0.models)  # codes, offsets (the friction is per grasp: MU, C)
-    C = np.where(fl.model == cones.SFCE, MU / np.where(np.isnan(MT), 1.0, MT), 0.0)
-    F = np.array([p.wrench for p in problems])
-    n = int(fl.off[-1])
-    default = np.zeros(n)  # 1 on every normal force
-    default[fl.off[:-1] + np.where(fl.model == cones.FPC, 0, 2)] = 1.0
-    E0 = np.array([default if p.e0 is None else p.e0 for p in problems])
-    return _kkt_arrays(P, N, T, F, E0, MU, C, fl, tol, max_iter, parallel,
-                       lambda b: problems[b])
-
-
 def solve_batch(problems: Sequence[GraspProblem] | None = None, algorithm: str = "maxdet-kkt",
                 *, positions: np.ndarray | None = None, normals: np.ndarray | None = None,
                 wrenches: np.ndarray | None = None, tangents: np.ndarray | None = None,
@@ -142,15 +192,9 @@ def solve_batch(problems: Sequence[GraspProblem] | None = None, algorithm: str =
     X = np.full((B, n_max), np.nan)
     status = np.empty(B, dtype=object)
     iters, obj = np.zeros(B, np.int64), np.full(B, np.inf)
-    if algorithm == "maxdet-kkt":
-        groups: dict[tuple, list[int]] = {}
-        for i, p in enumerate(problems):  # one compiled loop per list of contact models
-            groups.setdefault(tuple(c.model for c in p.contacts), []).append(i)
-        for idx in groups.values():
-            g = [problems[i] for i in idx]
-            Xg, sg, ig, og = _kkt_group(g, tol, max_iter, parallel)
-            X[np.ix_(idx, range(Xg.shape[1]))] = Xg
-            status[idx], iters[idx], obj[idx] = sg, ig, og
+    if algorithm == "maxdet-kkt" and B:  # one compiled call for any mix of contacts
+        X, status, iters, obj = _kkt_arrays(stack(problems), tol, max_iter, parallel,
+                                            lambda b: problems[b])
         return BatchResult(X, status, iters, obj)
     solver = algorithms.get(algorithm)
     for i, p in enumerate(problems):
@@ -187,7 +231,11 @@ def _solve_arrays(algorithm, positions, normals, wrenches, tangents, template, t
     if algorithm != "maxdet-kkt":
         raise InvalidProblem("solve_batch: array input is for maxdet-kkt; pass problems")
     fl = flatten(template)
-    E0, MU, C = (np.tile(a, (B, 1)) for a in (template.weights, fl.mu, fl.c))
-    X, st, it, obj = _kkt_arrays(P, N, T, F, E0, MU, C, fl, tol, max_iter, parallel,
+    E0, MODEL, MU, C, OFF = (np.tile(a, (B, 1)) for a in (template.weights, fl.model, fl.mu,
+                                                          fl.c, fl.off))
+    TAU = np.tile(np.concatenate([fl.tau, np.zeros(k - fl.tau.size, np.int64)]), (B, 1))
+    stacked = Stacked(P, N, T, F, E0, MODEL, MU, C, OFF, TAU, np.full(B, fl.tau.size),
+                      np.full(B, k))
+    X, st, it, obj = _kkt_arrays(stacked, tol, max_iter, parallel,
                                  lambda b: _from_arrays(template, P, N, T, F, b))
     return BatchResult(X, st, it, obj)
