@@ -18,9 +18,9 @@ import numpy as np
 from numba import njit
 
 from gfobench.kernels.bhm_gaps import inverse_gap, logdet_gap, newton_gap
-from gfobench.kernels.matrix import (
+from gfobench.kernels.dense import (
+    chol_solve,
     cholesky,
-    cholesky_solve,
     csr_matvec,
     csr_rmatvec_sub,
     dot,
@@ -96,7 +96,7 @@ def project(kind, proj, v, out, w):
     csr_matvec(B1p, B1i, B1x, v, a, 0)
     csr_matvec(B2p, B2i, B2x, v, a, m1)
     if kind == FULL:
-        cholesky_solve(L, a, u)
+        chol_solve(L, L.shape[0], a, u)
     else:  # u2 = Delta^-1 (B2 v - E^T B1 v), u1 = B11^-1 B1 v - E u2
         for i in range(nb):
             s = a[m1 + i]
@@ -125,7 +125,7 @@ def _value(q, wp, Wi, inverse, L, Li, Qi):
     l0 = L.shape[0]
     if not cholesky(q.reshape((l0, l0)), L):
         return math.inf, False
-    f = dot(wp, q)
+    f = dot(wp, q, wp.size)
     if inverse:
         inverse_from_cholesky(L, Li, Qi)
         for a in range(l0):
@@ -176,7 +176,7 @@ def flow_start(kind, proj, data, opt, iopt, state, work, xs):
         return BAD_START
     _gradient(wp, Wi, inverse, wi_eye, L, Li, Qi, g, T1, T2)
     project(kind, proj, g, pg, w)
-    qi = math.sqrt(dot(Qi.ravel(), Qi.ravel()))  # >= lambda_max(Q^-1)
+    qi = math.sqrt(dot(Qi.ravel(), Qi.ravel(), Qi.size))  # >= lambda_max(Q^-1)
     hess = 2.0 * qi**3 * opt[1] if inverse else qi**2
     sf[F], sf[ALPHA] = f, 1.0 / max(hess, 1e-300)  # 1 / (a bound on the Hessian)
     sf[A_LO], sf[A_HI], sf[GAP] = sf[ALPHA] * 1e-10, sf[ALPHA] * 1e10, math.inf
@@ -185,7 +185,7 @@ def flow_start(kind, proj, data, opt, iopt, state, work, xs):
     if fixed:  # provable for the first step; see algorithms/drivers/bhm_flow.py (its docstring)
         lam0 = np.linalg.eigvalsh(q.reshape(L.shape))[0]
         a = opt[2] * lam0**3 / opt[1] if inverse else opt[2] * lam0**2
-        dn = math.sqrt(dot(pg, pg))
+        dn = math.sqrt(dot(pg, pg, pg.size))
         sf[A_FIXED] = min(a, 0.5 * lam0 / dn) if dn > 0.0 else a
     _record(q, ridx, rcoef, xs, si)
     return RUNNING
@@ -221,7 +221,7 @@ def flow_chunk(kind, proj, data, opt, iopt, state, work, xs, k_stop):
                 si[CHECKED] = 1
                 return RUNNING
         si[CHECKED] = 0
-        pg2, qn = dot(pg, pg), math.sqrt(dot(q, q))
+        pg2, qn = dot(pg, pg, pg.size), math.sqrt(dot(q, q, q.size))
         f_ref = -math.inf
         for j in range(min(si[NHIST], MEMORY)):
             f_ref = max(f_ref, hist[j])

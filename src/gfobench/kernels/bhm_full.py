@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, types
 
-from gfobench.kernels.matrix import triangular_inverse
+from gfobench.kernels.dense import triangular_inverse
 
 _P = types.CPointer(types.float64)
 _potrf = types.ExternalFunction("numba_xxpotrf", types.intc(

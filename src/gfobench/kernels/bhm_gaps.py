@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from gfobench.kernels.matrix import cholesky, cholesky_solve, matmul
+from gfobench.kernels.dense import chol_solve, cholesky, matmul
 
 
 @njit(cache=True)
@@ -127,7 +127,7 @@ def newton_gap(Qi, Wi, inverse, Ep, Ei, Ex, V, e0, K, T, gx, H, HV, Hy, Ly, gy):
         return math.inf
     sol = gx[:nv]
     sol[:] = gy
-    cholesky_solve(Ly, sol, sol)
+    chol_solve(Ly, Ly.shape[0], sol, sol)
     lam2 = 0.0
     for a in range(nv):
         lam2 += gy[a] * sol[a]

@@ -1,5 +1,9 @@
-"""Small dense linear algebra for the kernels: plain-loop Cholesky and the least-norm point
-of a convex hull (Wolfe's algorithm).  No allocation: callers pass the work arrays."""
+"""The kernels' linear algebra, hand-written loops with no allocation (callers pass the
+work arrays; matrices C-ordered, a CSR matrix the triple (indptr, indices, data)): the one
+dot product, the one Cholesky (``chol``, its regularized variant ``chol_reg``, its solve
+``chol_solve``, a copy's factor ``cholesky`` and the inverse from it), the range basis of
+a pivoted QR, the least-norm point of a convex hull (Wolfe's algorithm), dense and CSR
+products."""
 
 from __future__ import annotations
 
@@ -20,45 +24,6 @@ def dot(a, b, n):
     return s
 
 
-@njit(cache=True, fastmath=FAST)
-def cholesky(A, m):
-    """A[:m, :m] = L L^T in place (L in the lower triangle, read from the lower triangle);
-    False if not positive definite.  Left-looking: the inner loops are row dot products."""
-    for j in range(m):
-        rj = A[j]
-        d = rj[j]
-        for p in range(j):
-            d -= rj[p] * rj[p]
-        if not d > 0.0:  # also NaN
-            return False
-        d = math.sqrt(d)
-        rj[j] = d
-        for i in range(j + 1, m):
-            ri = A[i]
-            s = ri[j]
-            for p in range(j):
-                s -= ri[p] * rj[p]
-            ri[j] = s / d
-    return True
-
-
-@njit(cache=True, fastmath=FAST)
-def cho_solve(L, m, b, out):
-    """out = (L L^T)^-1 b for the factor of ``cholesky``; out may be b."""
-    for i in range(m):  # L z = b
-        ri = L[i]
-        s = b[i]
-        for p in range(i):
-            s -= ri[p] * out[p]
-        out[i] = s / ri[i]
-    for i in range(m - 1, -1, -1):  # L^T x = z, by columns of L^T (rows of L)
-        ri = L[i]
-        out[i] /= ri[i]
-        z = out[i]
-        for p in range(i):
-            out[p] -= ri[p] * z
-
-
 @njit(cache=True)
 def _affine_minimizer(K, S, ns, A, beta):
     """Weights beta (sum 1) of the point of least norm in the affine hull of the points S
@@ -66,11 +31,11 @@ def _affine_minimizer(K, S, ns, A, beta):
     for a in range(ns):
         for b in range(a + 1):
             A[a, b] = K[S[a], S[b]] + 1.0
-    if not cholesky(A, ns):
+    if not chol(A, ns):
         return False
     for a in range(ns):
         beta[a] = 1.0
-    cho_solve(A, ns, beta, beta)
+    chol_solve(A, ns, beta, beta)
     total = 0.0
     for a in range(ns):
         total += beta[a]
@@ -216,17 +181,18 @@ def chol(H, n):
 
 @njit(cache=True)
 def chol_solve(L, n, b, out):
-    """out = (L L^T)^-1 b for the factor of ``chol`` (b, out may alias)."""
+    """out = (L L^T)^-1 b for the factor of ``chol`` (b, out may alias): forward, then a
+    column-oriented back substitution (the rows of L, contiguous)."""
     for i in range(n):
         s = b[i]
         for l in range(i):
             s -= L[i, l] * out[l]
         out[i] = s / L[i, i]
     for i in range(n - 1, -1, -1):
-        s = out[i]
-        for l in range(i + 1, n):
-            s -= L[l, i] * out[l]
-        out[i] = s / L[i, i]
+        out[i] /= L[i, i]
+        z = out[i]
+        for l in range(i):
+            out[l] -= L[i, l] * z
 
 
 @njit(cache=True)
@@ -249,3 +215,78 @@ def chol_reg(S, S0, n, rmax):
         for j in range(n):
             S[j, j] += reg
     return reg
+
+
+@njit(cache=True)
+def cholesky(A, L):
+    """L lower with A = L L^T from the lower triangle of A; False if A is not > 0
+    (``chol`` on a copy)."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(i + 1):
+            L[i, j] = A[i, j]
+        for j in range(i + 1, n):
+            L[i, j] = 0.0
+    return chol(L, n)
+
+
+@njit(cache=True)
+def triangular_inverse(L, Li):
+    """Li = L^-1 for L lower triangular (only L's lower triangle is read)."""
+    n = L.shape[0]
+    for j in range(n):
+        for i in range(j):
+            Li[i, j] = 0.0
+        Li[j, j] = 1.0 / L[j, j]
+        for i in range(j + 1, n):
+            s = 0.0
+            for k in range(j, i):
+                s -= L[i, k] * Li[k, j]
+            Li[i, j] = s / L[i, i]
+
+
+@njit(cache=True)
+def inverse_from_cholesky(L, Li, Ai):
+    """Ai = A^-1 (exactly symmetric) from A = L L^T; Li receives L^-1."""
+    n = L.shape[0]
+    triangular_inverse(L, Li)
+    for a in range(n):  # A^-1 = L^-T L^-1
+        for b in range(a, n):
+            s = 0.0
+            for k in range(b, n):
+                s += Li[k, a] * Li[k, b]
+            Ai[a, b] = s
+            Ai[b, a] = s
+
+
+@njit(cache=True)
+def matmul(A, B, C):
+    """C = A B (C distinct from A and B)."""
+    n, m = A.shape
+    p = B.shape[1]
+    for i in range(n):
+        for j in range(p):
+            C[i, j] = 0.0
+        for k in range(m):
+            a = A[i, k]
+            for j in range(p):
+                C[i, j] += a * B[k, j]
+
+
+@njit(cache=True)
+def csr_matvec(indptr, indices, data, v, out, offset):
+    """out[offset + r] = (M v)_r for every row r of the CSR matrix M."""
+    for r in range(indptr.size - 1):
+        s = 0.0
+        for p in range(indptr[r], indptr[r + 1]):
+            s += data[p] * v[indices[p]]
+        out[offset + r] = s
+
+
+@njit(cache=True)
+def csr_rmatvec_sub(indptr, indices, data, u, offset, out):
+    """out -= M^T u[offset:]: a scatter over the rows of the CSR matrix M."""
+    for r in range(indptr.size - 1):
+        ur = u[offset + r]
+        for p in range(indptr[r], indptr[r + 1]):
+            out[indices[p]] -= data[p] * ur

@@ -19,7 +19,7 @@ from numba import types as nt
 
 from gfobench.kernels.clock import monotonic
 from gfobench.kernels.cones import min_eig as block_min_eig
-from gfobench.kernels.dense import cho_solve, cholesky, dot
+from gfobench.kernels.dense import chol, chol_solve, dot
 from gfobench.kernels.shifted import grad_hess_shifted, logdet_shifted
 
 OPTIMAL, MAX_ITER, TIME_LIMIT, FAILED, INFEASIBLE = 0, 1, 2, 3, 4
@@ -146,9 +146,9 @@ def maxdet_newton(blk, par, x0, V, w, y0, tol, max_iter, t_end, t_start, record,
     lam2 = 0.0
     for k in range(max_iter + 1):
         ok = _derivs(blk, par, Vt, w, x, 0.0, gz, Hz, xs, gb, Hb, hb, TT, gw, hw)[0]
-        if not (ok and cholesky(Hz, m)):
+        if not (ok and chol(Hz, m)):
             return FAILED, 2, k, f, lam2, nrec
-        cho_solve(Hz, m, gz, dz)
+        chol_solve(Hz, m, gz, dz)
         lam2 = 0.0
         for j in range(m):
             lam2 += gz[j] * dz[j]
@@ -228,11 +228,11 @@ def htl_phase1(blk, par, x0, V, w, max_iter, t_end, mu, record, Y, TY, y):
         if monotonic() > t_end:
             return TIME_LIMIT, 0, it, t, 0.0, nrec
         ok, gt, _ = _derivs(blk, par, Vt, w, x, t, gz, Hz, xs, gb, Hb, hb, TT, gw, hw)
-        if not (ok and cholesky(Hz, m + 1)):
+        if not (ok and chol(Hz, m + 1)):
             return FAILED, 2, it, t, 0.0, nrec
         while True:  # the derivatives do not depend on tau: raise it without new ones
             gz[m] = tau + gt
-            cho_solve(Hz, m + 1, gz, dz)
+            chol_solve(Hz, m + 1, gz, dz)
             lam2 = 0.0
             for j in range(m + 1):
                 lam2 += gz[j] * dz[j]
