@@ -35,8 +35,10 @@ LAYERS = [
 MAX_LINES = 350
 MAX_FUNCTION_LINES = 80
 #: over a limit today, each with its reason; the list only shrinks
-OVER = {"kernels/kkt.py": "kkt.solve is being split into helpers (issue 21, item 3)",
-        "kernels/kkt.py:solve": "the same"}
+OVER = {"kernels/kkt.py:solve": "the Newton loop's Schur assembly and line search stay inline: "
+        "as inlined helpers (numba inline='always') they cost 2-3 % of the kernel, measured "
+        "against this form in one process; the cold parts are helpers (_reduced, _dual_start, "
+        "_next_stage, _balance, _outputs)"}
 #: modules whose job is the public API itself: bench/public_calls.py times its calls
 PUBLIC_API_USERS = {"gfobench.bench.public_calls"}
 

@@ -66,9 +66,9 @@ ROOT = HERE.parent  # the gfobench package
 #: machine (its own functions; shared callees counted once, in their own module; measured
 #: as CPU time on a fresh cache: maxdet-kkt's modules ~45 s, liu-li's ~25 s)
 #: one entry per compiled module of this package (dual_start: not measured, the default)
-COMPILE_S = {"nullspace": 14.0, "ascent": 6.0, "rank": 3.0, "kkt": 35.0, "farkas": 4.0,
-             "bhm": 12.0, "bhm_full": 6.0, "bhm_gaps": 4.0, "claims": 3.0, "control": 45.0,
-             "grasp": 3.0, "cones": 2.0, "dense": 2.0, "shifted": 2.0,
+COMPILE_S = {"nullspace": 14.0, "ascent": 6.0, "rank": 3.0, "kkt": 30.0, "kkt_dual": 5.0,
+             "farkas": 4.0, "bhm": 12.0, "bhm_full": 6.0, "bhm_gaps": 4.0, "claims": 3.0,
+             "control": 45.0, "grasp": 3.0, "cones": 2.0, "dense": 2.0, "shifted": 2.0,
              "units": 1.0, "clock": 0.5, "dual_start": 2.0}
 _state: dict = {"told": False, "expect": None}
 

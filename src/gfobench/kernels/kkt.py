@@ -9,7 +9,8 @@ minimizer x(nu) of the Lagrangian phi(x) + nu^T (A x - beta), i.e. grad log det 
 z = e0 + A^T nu, in closed form per contact (cones.x_of_z), so x is strictly inside the
 cones and the dual residual is zero; the KKT step in nu is the Newton step of the dual
 function g(nu) = -nu^T beta + n - log det Q(x(nu)) (gradient A x - beta, Hessian -S), and
-the line search is on g.  The last step is the primal KKT step, which balances x.  nu = 0
+the line search is on g (x(nu), g and the certificate distance: kkt_dual.py).  The last
+step is the primal KKT step, which balances x.  nu = 0
 is dual feasible when e0 is in the open dual cone (e.g. the default e0); else see below.
 When G x = b has no solution in the cones, g is unbounded along a ray w (A^T w in K*,
 w.beta < 0): the Newton direction and nu / |nu| are checked as certificates every step,
@@ -33,7 +34,8 @@ from numba import njit
 
 from gfobench.kernels import cones, dual_start, farkas
 from gfobench.kernels.clock import monotonic
-from gfobench.kernels.dense import chol, chol_reg, chol_solve, range_basis
+from gfobench.kernels.dense import chol_reg, chol_solve, range_basis
+from gfobench.kernels.kkt_dual import AUX_TRIGGER, center, dual_value, unit_violation, warm_nu
 
 ALPHA, BETA = 0.01, 0.5  # backtracking (Boyd & Vandenberghe, Alg. 9.2)
 RANK_RTOL = 1e-10  # pivoted-QR diagonal below this (relative) means a dependent row of G
@@ -42,7 +44,6 @@ EPS_P = 1e-10  # optimal: |A x - beta| <= EPS_P (|beta| + |x|) (scaled units)
 T_MIN = 1e-12  # shortest step before the line search is said to stall
 FULL = 0.04  # lambda^2 below this: the full step, untested (quadratic phase)
 STAGE_TOL = 0.5  # decrement^2/2 that ends a stage of the weights (tau < 1)
-AUX_TRIGGER = 1e-4  # nu / |nu| this close to a certificate: run farkas.search once
 BOUNDED = 0.5  # a Newton decrement below this (unregularized S): g has a maximizer
 STAGE_STEP = 10.0  # the weights' factor from stage to stage
 PREDICT = True  # a stage starts from the tangent predictor (else from nu scaled along)
@@ -55,90 +56,11 @@ UNBOUNDED = 7  # no dual-feasible nu: a ray d (dual_start); x strictly feasible
 TIME_LIMIT = 8  # the deadline t_end passed (polled once per Newton step)
 
 
-@njit(cache=True)
-def center(model, mu, c, off, e0, A, nu, z, x, Hb):
-    """z = e0 + A^T nu, x = x(nu) and the blocks H_i^-1 at x into Hb (cones.x_of_z_hess_inv
-    per contact); returns log det Q(x), -inf when z is outside the open dual cone."""
-    r, n = A.shape
-    z[:n] = e0[:n]
-    for j in range(r):  # row by row (contiguous): the same sums, in the same order
-        for q in range(n):
-            z[q] += A[j, q] * nu[j]
-    ld = 0.0
-    for i in range(model.shape[0]):
-        o, o1 = off[i], off[i + 1]
-        li = cones.x_of_z_hess_inv(model[i], mu[i], c[i], z[o:o1], x[o:o1], Hb[i])
-        if li == -math.inf:
-            return -math.inf
-        ld += li
-    return ld
-
-
-@njit(cache=True)
-def dual_value(beta, nu, n, ld):
-    """g(nu) = -nu^T beta + n - log det Q(x(nu))."""
-    s = n - ld
-    for j in range(beta.shape[0]):
-        s -= nu[j] * beta[j]
-    return s
-
-
-@njit(cache=True)
-def unit_violation(A, beta, model, mu, c, off, v, col, y, a):
-    """farkas.violation of v / |v| (written into col[:r]); inf for v = 0; exact up to
-    AUX_TRIGGER (the largest threshold it is compared with), then some value above it."""
-    r = A.shape[0]
-    nrm = 0.0
-    for j in range(r):
-        nrm += v[j] * v[j]
-    if not nrm > 0.0:
-        return math.inf
-    for j in range(r):
-        col[j] = v[j] / math.sqrt(nrm)
-    return farkas.violation(A, beta, model, mu, c, off, col[:r], y, a, AUX_TRIGGER)
-
-
-@njit(cache=True)
-def warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb):
-    """nu with A^T nu closest to grad log det Q(x) - e0 (least squares); False when x is
-    not strictly inside the cones or e0 + A^T nu is not strictly inside the dual cones."""
-    r, n = A.shape
-    for i in range(model.shape[0]):
-        o, o1 = off[i], off[i + 1]
-        if cones.neg_logdet_derivs(model[i], mu[i], c[i], x[o:o1], g[o:o1], Hs) == -math.inf:
-            return False
-    M = np.zeros((r, r))
-    for j in range(r):
-        s = 0.0
-        for q in range(n):
-            s -= A[j, q] * (g[q] + e0[q])
-        nu[j] = s
-        for l in range(r):
-            t = 0.0
-            for q in range(n):
-                t += A[j, q] * A[l, q]
-            M[j, l] = t
-    if not chol(M, r):
-        return False
-    chol_solve(M, r, nu, nu)
-    return center(model, mu, c, off, e0, A, nu, z, g, Hb) > -math.inf
-
-
-@njit(cache=True)
-def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_out,
-          info, t_end):
-    """min e0^T x - log det Q(x) s.t. G x = b.  x: a warm start on entry (used if strictly
-    inside the cones and its multipliers are dual feasible), the result on exit.
-    nu_out: multipliers (e0 - grad log det Q + G^T nu = 0); w_out: the certificate
-    (G^T w in K*, w.b < 0) when infeasible; info: the I_* slots.  X_rec (m x n, m may be 0)
-    receives the first m iterates.  tau0 < 1: the weights go tau0 e0, 10 tau0 e0, ..., e0
-    (nu scaled along, which keeps it dual feasible), each stage centred roughly: the
-    barrier-method path for problems whose f_o outweighs e0 by far.  t_end: the deadline
-    (perf_counter seconds, kernels.clock; inf for none), polled before every line search."""
-    k, n = model.shape[0], x.shape[0]
-    U = np.empty((6, 6))
-    r = range_basis(G, U, RANK_RTOL)
-    info[I_RANK] = r
+@njit(cache=True, inline="always")
+def _reduced(G, b, U, w_out):
+    """A = U_r^T G, beta = U_r^T b: the r independent rows of the balance (pivoted QR);
+    w_out = -(b's part outside range G).  Returns (A, beta, |b|^2, |that part|^2)."""
+    r, n = range_basis(G, U, RANK_RTOL), G.shape[1]
     A = np.zeros((r, n))
     beta = np.zeros(r)
     for j in range(r):
@@ -154,6 +76,106 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         w_out[i] = -p  # b's part outside range(G), negated: G^T w = 0, w.b < 0
         nb += b[i] * b[i]
         nperp += p * p
+    return A, beta, nb, nperp
+
+
+@njit(cache=True, inline="always")
+def _next_stage(model, mu, c, off, eb, ew, A, Z, S, nu, dn, nt, z, x, Hb, tau):
+    """The weights x STAGE_STEP (at most 1): nu from the tangent predictor of nu(tau)
+    (S nu' = -A H^-1 e0, from nu + dn), else nu scaled along (z -> m z stays inside the
+    dual cones); x, z, Hb centred there.  Returns (tau, log det Q)."""
+    n, r = Z.shape
+    m10 = min(1.0, STAGE_STEP * tau) / tau
+    ld = -math.inf
+    if PREDICT:
+        for j in range(r):
+            s = 0.0
+            for q in range(n):
+                s -= Z[q, j] * eb[q]
+            nt[j] = s
+        chol_solve(S, r, nt, nt)
+        for j in range(r):
+            nt[j] = nu[j] + dn[j] + (m10 - 1.0) * tau * nt[j]
+        for q in range(n):
+            ew[q] = m10 * tau * eb[q]
+        ld = center(model, mu, c, off, ew, A, nt, z, x, Hb)
+        if ld > -math.inf:
+            nu[:] = nt
+    tau *= m10
+    if ld == -math.inf:
+        for q in range(n):
+            ew[q] = tau * eb[q]
+        for j in range(r):
+            nu[j] *= m10
+        ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
+    return tau, ld
+
+
+@njit(cache=True, inline="always")
+def _balance(model, mu, c, off, A, beta, Z, dn, nu, x, xt, rpn, nb, xn):
+    """The primal KKT step x - H^-1 A^T dn, which balances x (taken if strictly inside
+    the cones, nu += dn); returns OPTIMAL or STALLED (by |A x - beta|) and |A x - beta|."""
+    n, r = Z.shape
+    for q in range(n):
+        s = x[q]
+        for j in range(r):
+            s -= Z[q, j] * dn[j]
+        xt[q] = s
+    inside = True
+    for i in range(model.shape[0]):
+        o, o1 = off[i], off[i + 1]
+        inside = inside and cones.logdet(model[i], mu[i], c[i], xt[o:o1]) > -math.inf
+    if inside:
+        x[:] = xt
+        rpn = 0.0
+        for j in range(r):
+            s = -beta[j]
+            for q in range(n):
+                s += A[j, q] * x[q]
+            rpn += s * s
+            nu[j] += dn[j]
+        rpn = math.sqrt(rpn)
+    ok = rpn <= EPS_P * (math.sqrt(nb) + math.sqrt(xn))
+    return (OPTIMAL if ok else STALLED), rpn
+
+
+@njit(cache=True, inline="always")
+def _dual_start(model, mu, c, off, A, eb, ew, nu, z, x, g, Hb, tau):
+    """x(nu) for the first weights tau e0: from nu as given, else (nu not dual feasible)
+    the dual phase I of dual_start.find; a ray there replaces e0 by normal weights.
+    Returns (log det Q, unbounded): -inf when no dual-feasible start exists."""
+    ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
+    unbounded = False
+    if ld == -math.inf:
+        found = dual_start.find(A, eb, model, mu, c, off, nu, g)
+        if found == dual_start.FOUND:
+            for j in range(nu.shape[0]):
+                nu[j] *= tau  # tau e0 + A^T (tau nu) = tau z
+        elif found == dual_start.RAY:  # a ray: is the feasible set empty? (any weights)
+            unbounded = True
+            dual_start.normal_weights(model, off, eb)
+            ew[:] = tau * eb
+            nu[:] = 0.0
+        ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
+    return ld, unbounded
+
+
+@njit(cache=True)
+def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_out,
+          info, t_end):
+    """min e0^T x - log det Q(x) s.t. G x = b.  x: a warm start on entry (used if strictly
+    inside the cones and its multipliers are dual feasible), the result on exit.
+    nu_out: multipliers (e0 - grad log det Q + G^T nu = 0); w_out: the certificate
+    (G^T w in K*, w.b < 0) when infeasible; info: the I_* slots.  X_rec (m x n, m may be 0)
+    receives the first m iterates.  tau0 < 1: the weights go tau0 e0, 10 tau0 e0, ..., e0
+    (``_next_stage``), each stage centred roughly: the barrier-method path for problems
+    whose f_o outweighs e0 by far.  t_end: the deadline (perf_counter seconds,
+    kernels.clock; inf for none), polled before every line search."""
+    k, n = model.shape[0], x.shape[0]
+    U = np.empty((6, 6))
+    A, beta, nb, nperp = _reduced(G, b, U, w_out)
+    r = A.shape[0]
+    info[I_RANK] = r
     nu_out[:] = 0.0
     info[I_ITER] = 0
     info[I_EVALS] = 0
@@ -177,19 +199,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         nu[:] = 0.0
     eb = e0.copy()  # the weights (the normal ones where phi is unbounded below)
     ew = tau * eb  # the weights of the current stage
-    ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
-    unbounded = False
-    if ld == -math.inf:  # dual phase I: nu = 0 is no dual-feasible start
-        found = dual_start.find(A, eb, model, mu, c, off, nu, g)
-        if found == dual_start.FOUND:
-            for j in range(r):
-                nu[j] *= tau  # tau e0 + A^T (tau nu) = tau z
-        elif found == dual_start.RAY:  # a ray: is the feasible set empty? (any weights)
-            unbounded = True
-            dual_start.normal_weights(model, off, eb)
-            ew[:] = tau * eb
-            nu[:] = 0.0
-        ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
+    ld, unbounded = _dual_start(model, mu, c, off, A, eb, ew, nu, z, x, g, Hb, tau)
     if ld == -math.inf:
         info[I_STATUS] = E0_OUTSIDE
         return
@@ -249,53 +259,12 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
             status = INFEASIBLE_CONE  # the Newton direction
             break
         if tau < 1.0 and lam2 / 2.0 <= max(tol, STAGE_TOL):  # next stage: weights x 10
-            m10 = min(1.0, STAGE_STEP * tau) / tau
-            ld = -math.inf
-            if PREDICT:  # the tangent of the path nu(tau): S nu' = -A H^-1 e0, from nu + dn
-                for j in range(r):
-                    s = 0.0
-                    for q in range(n):
-                        s -= Z[q, j] * eb[q]
-                    nt[j] = s
-                chol_solve(S, r, nt, nt)
-                for j in range(r):
-                    nt[j] = nu[j] + dn[j] + (m10 - 1.0) * tau * nt[j]
-                for q in range(n):
-                    ew[q] = m10 * tau * eb[q]
-                ld = center(model, mu, c, off, ew, A, nt, z, x, Hb)
-                if ld > -math.inf:
-                    nu[:] = nt
-            tau *= m10
-            if ld == -math.inf:
-                for q in range(n):
-                    ew[q] = tau * eb[q]
-                for j in range(r):
-                    nu[j] *= m10  # z -> m10 z: still inside the dual cones
-                ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
+            tau, ld = _next_stage(model, mu, c, off, eb, ew, A, Z, S, nu, dn, nt, z, x, Hb,
+                                  tau)
             gv = dual_value(beta, nu, n, ld)
             continue
-        if lam2 / 2.0 <= tol:  # the primal KKT step x - H^-1 A^T dn balances x
-            for q in range(n):
-                s = x[q]
-                for j in range(r):
-                    s -= Z[q, j] * dn[j]
-                xt[q] = s
-            inside = True
-            for i in range(k):
-                o, o1 = off[i], off[i + 1]
-                inside = inside and cones.logdet(model[i], mu[i], c[i], xt[o:o1]) > -math.inf
-            if inside:
-                x[:] = xt
-                rpn = 0.0
-                for j in range(r):
-                    s = -beta[j]
-                    for q in range(n):
-                        s += A[j, q] * x[q]
-                    rpn += s * s
-                    nu[j] += dn[j]
-                rpn = math.sqrt(rpn)
-            ok = rpn <= EPS_P * (math.sqrt(nb) + math.sqrt(xn))
-            status = OPTIMAL if ok else STALLED
+        if lam2 / 2.0 <= tol:  # the primal KKT step balances x
+            status, rpn = _balance(model, mu, c, off, A, beta, Z, dn, nu, x, xt, rpn, nb, xn)
             break
         if it == max_iter:
             break
@@ -340,6 +309,12 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
                 status = INFEASIBLE_CONE
     if unbounded and status == OPTIMAL:
         status = UNBOUNDED
+    _outputs(U, r, col, nu, status, it, lam2, rpn, w_out, nu_out, info)
+
+
+@njit(cache=True, inline="always")
+def _outputs(U, r, col, nu, status, it, lam2, rpn, w_out, nu_out, info):
+    """The certificate w = U_r col (INFEASIBLE_CONE), nu_out = U_r nu and the info slots."""
     if status == INFEASIBLE_CONE:
         for i in range(6):
             w_out[i] = 0.0

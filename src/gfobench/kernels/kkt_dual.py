@@ -1,0 +1,84 @@
+"""The dual function of kkt.solve's Newton: x(nu), the minimizer of the Lagrangian in closed
+form per contact, with g(nu) = -nu^T beta + n - log det Q(x(nu)); the warm start's nu from
+a given x; and how far a direction of nu is from an infeasibility certificate."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from gfobench.kernels import cones, farkas
+from gfobench.kernels.dense import chol, chol_solve
+
+AUX_TRIGGER = 1e-4  # nu / |nu| this close to a certificate: run farkas.search once
+
+
+@njit(cache=True)
+def center(model, mu, c, off, e0, A, nu, z, x, Hb):
+    """z = e0 + A^T nu, x = x(nu) and the blocks H_i^-1 at x into Hb (cones.x_of_z_hess_inv
+    per contact); returns log det Q(x), -inf when z is outside the open dual cone."""
+    r, n = A.shape
+    z[:n] = e0[:n]
+    for j in range(r):  # row by row (contiguous): the same sums, in the same order
+        for q in range(n):
+            z[q] += A[j, q] * nu[j]
+    ld = 0.0
+    for i in range(model.shape[0]):
+        o, o1 = off[i], off[i + 1]
+        li = cones.x_of_z_hess_inv(model[i], mu[i], c[i], z[o:o1], x[o:o1], Hb[i])
+        if li == -math.inf:
+            return -math.inf
+        ld += li
+    return ld
+
+
+@njit(cache=True)
+def dual_value(beta, nu, n, ld):
+    """g(nu) = -nu^T beta + n - log det Q(x(nu))."""
+    s = n - ld
+    for j in range(beta.shape[0]):
+        s -= nu[j] * beta[j]
+    return s
+
+
+@njit(cache=True)
+def unit_violation(A, beta, model, mu, c, off, v, col, y, a):
+    """farkas.violation of v / |v| (written into col[:r]); inf for v = 0; exact up to
+    AUX_TRIGGER (the largest threshold it is compared with), then some value above it."""
+    r = A.shape[0]
+    nrm = 0.0
+    for j in range(r):
+        nrm += v[j] * v[j]
+    if not nrm > 0.0:
+        return math.inf
+    for j in range(r):
+        col[j] = v[j] / math.sqrt(nrm)
+    return farkas.violation(A, beta, model, mu, c, off, col[:r], y, a, AUX_TRIGGER)
+
+
+@njit(cache=True)
+def warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb):
+    """nu with A^T nu closest to grad log det Q(x) - e0 (least squares); False when x is
+    not strictly inside the cones or e0 + A^T nu is not strictly inside the dual cones."""
+    r, n = A.shape
+    for i in range(model.shape[0]):
+        o, o1 = off[i], off[i + 1]
+        if cones.neg_logdet_derivs(model[i], mu[i], c[i], x[o:o1], g[o:o1], Hs) == -math.inf:
+            return False
+    M = np.zeros((r, r))
+    for j in range(r):
+        s = 0.0
+        for q in range(n):
+            s -= A[j, q] * (g[q] + e0[q])
+        nu[j] = s
+        for l in range(r):
+            t = 0.0
+            for q in range(n):
+                t += A[j, q] * A[l, q]
+            M[j, l] = t
+    if not chol(M, r):
+        return False
+    chol_solve(M, r, nu, nu)
+    return center(model, mu, c, off, e0, A, nu, z, g, Hb) > -math.inf
