@@ -1,9 +1,9 @@
 """The house rules of docs/layout.md: one direction of imports (kernels <- problems <- the
-algorithms' harness <- their drivers <- the registered algorithms <- realtime <- the judges
-<- the benchmark's store <- its experiments and sim <- its workers <- its orchestration <-
-report <- commands), no cycle, nothing importing the public API from inside, no file over
-350 lines and no function over 80.  Every import counts: module-level, inside a function
-and under ``TYPE_CHECKING``."""
+algorithms' harness <- their drivers <- the registered algorithms <- the one worker <-
+realtime <- the judges <- the benchmark's store <- its experiments and sim <- its workers <-
+its orchestration <- report <- commands), no cycle, nothing importing the public API from
+inside, no file over 350 lines and no function over 80.  Every import counts: module-level,
+inside a function and under ``TYPE_CHECKING``."""
 
 from __future__ import annotations
 
@@ -22,12 +22,13 @@ LAYERS = [
     {"gfobench.algorithms.base", "gfobench.algorithms.result", "gfobench.algorithms.claims",
      "gfobench.algorithms.arguments", "gfobench.algorithms.alarm"},  # the harness
     {"gfobench.algorithms.drivers"},  # the Python drivers of the kernels
-    {"gfobench.algorithms"},  # the registry, the registered algorithms, the workers' start
+    {"gfobench.algorithms"},  # the registry and the registered algorithms
+    {"gfobench.algorithms.worker"},  # a solve in a process under the alarm; isolate=True
     {"gfobench.realtime"},
     {"gfobench.reliability"},  # the judges: verify, the references, the fuzz
     {"gfobench.bench.store"},  # schemas, journaled tables, run directory, metadata
     {"gfobench.bench", "gfobench.sim"},  # the experiments: they take a row source
-    {"gfobench.bench.workers"},  # how the solves are run: the one worker, dask
+    {"gfobench.bench.workers"},  # the bench's requests on the one worker; dask
     {"gfobench.bench.orchestrate"},  # the whole run: experiments on workers, into the store
     {"gfobench.report"},
     {"gfobench.commands"},  # cli.py (the entry point) and one module per subcommand
@@ -88,6 +89,13 @@ def test_imports_go_one_way_and_never_to_the_public_api():
                 continue
             assert target != "gfobench", f"{name} imports the public API (gfobench)"
             assert _layer(target) <= _layer(name), f"{name} imports upward: {target}"
+
+
+def test_the_public_api_stands_below_the_benchmark():
+    """``gfobench/__init__.py`` imports no room of the benchmark, the report or the command
+    (``isolate=True`` runs on algorithms/worker/), so bench/public_calls.py may time it."""
+    for target in _imports(SRC / "__init__.py"):
+        assert _layer(target) < _layer("gfobench.bench.store"), f"gfobench imports {target}"
 
 
 def test_the_harness_imports_no_algorithm_and_the_drivers_no_registered_one():
@@ -151,10 +159,11 @@ def test_every_exception_is_still_over_its_limit():
 
 def test_one_worker_starts_the_processes():
     """Every solve in a process of its own goes through the one worker
-    (bench/workers/worker.py): no other module picks a start method or starts a Process."""
+    (algorithms/worker/process.py): no other module picks a start method or starts a
+    Process."""
     starters = set()
     for name, path in _modules().items():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Attribute) and node.attr in ("get_context", "Process"):
                 starters.add(name)
-    assert starters == {"gfobench.bench.workers.worker"}
+    assert starters == {"gfobench.algorithms.worker.process"}

@@ -125,7 +125,7 @@ def solve(
         raise InvalidProblem(f"solve needs a GraspProblem, got {type(problem).__name__} "
                              "(gfobench.load_problem reads a problem file)")
     if isolate:
-        from gfobench.bench.workers.isolated import isolated_solve
+        from gfobench.algorithms.worker.isolated import isolated_solve
 
         return isolated_solve(problem, algorithm, start=start, tol=tol, max_iter=max_iter,
                               time_limit=time_limit, options=options)

@@ -12,7 +12,7 @@ import pytest
 import gfobench
 import gfobench.algorithms.drivers.budget as budget
 from gfobench.algorithms import alarm
-from gfobench.bench.workers.isolated import close_workers, isolated_solve
+from gfobench.algorithms.worker.isolated import close_workers, isolated_solve
 from gfobench.problems.fuzz import fuzz_grasp
 from gfobench.problems.paper import example1
 from gfobench.reliability import judge, reference_info

@@ -129,9 +129,9 @@ def test_a_run_starts_each_algorithms_worker_once(tmp_path, monkeypatch):
     interleaved trajectory passes."""
     from collections import Counter
 
+    from gfobench.algorithms.worker import process as worker
     from gfobench.bench import trajectory
     from gfobench.bench.orchestrate import run
-    from gfobench.bench.workers import worker
 
     starts: Counter[str] = Counter()
     real_start = worker.WorkerProcess.start

@@ -1,4 +1,4 @@
-"""The one worker (bench/workers/worker.py) on its own: typed replies, and the one loop's
+"""The one worker (algorithms/worker/process.py) on its own: typed replies, and the one loop's
 answer when none comes (killed at the hard limit) or the worker dies (its exit code)."""
 
 from __future__ import annotations
@@ -6,8 +6,8 @@ from __future__ import annotations
 import os
 
 from gfobench.algorithms.base import Status
-from gfobench.bench.workers.messages import Error, Lost
-from gfobench.bench.workers.worker import WorkerProcess, WorkerSpec, start_server
+from gfobench.algorithms.worker.messages import Error, Lost
+from gfobench.algorithms.worker.process import WorkerProcess, WorkerSpec, start_server
 from oracles import hang_solver
 from oracles.hang_solver import Behave
 

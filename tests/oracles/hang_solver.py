@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gfobench.algorithms.base import RunOutput, Solver, Status
-from gfobench.bench.workers.worker import make_solver
+from gfobench.algorithms.worker.process import make_solver
 
 HANG_S = 120.0  # far past every hard limit of the tests; a regression fails, not hangs
 NOT_HERE = "GFOBENCH_TEST_NO_HANG"  # set in a process's environment: no hang or crash there
@@ -108,14 +108,14 @@ def factory(name: str) -> Any:
 
 @dataclass(frozen=True)
 class Behave:
-    """A request for the one worker (bench/workers/worker.py), served in the child: reply
+    """A request for the one worker (algorithms/worker/process.py), served in the child: reply
     its pid and solvers (``"echo"``), a variable of its environment (``"env"``), sleep past
     every limit (``"sleep"``) or end the process with exit code 3 (``"exit"``)."""
 
     what: str
 
     def serve(self, conn, solvers) -> None:
-        from gfobench.bench.workers.messages import Error
+        from gfobench.algorithms.worker.messages import Error
 
         if self.what == "sleep":
             time.sleep(HANG_S)

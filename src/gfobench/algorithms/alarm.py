@@ -2,7 +2,7 @@
 
 A foreign solver can block inside one C call past its time limit (proxsuite has no time
 limit; cvxpy and SCS overshoot on a loaded machine).  In a worker process made for it
-(bench/workers/worker.py: the grid's, the trajectory's and the fuzz's workers),
+(algorithms/worker/process.py: the grid's, the trajectory's and the fuzz's workers),
 ``install()`` puts an alarm around every on-line solve with a time limit T
 (``Solver.solve`` asks ``guard(T)``): ``ITIMER_REAL`` armed at ``contract_s(T)`` when
 ``run`` starts, disarmed when it returns, with SIGALRM at its default action.  The kernel

@@ -1,13 +1,26 @@
 """The numbers every solve takes (``tol``, ``max_iter``, ``time_limit``), checked before use:
-a string, a boolean or NaN is an InvalidOption, never silently converted."""
+a string, a boolean or NaN is an InvalidOption, never silently converted; a named set of
+them (``Setting``: the benchmark's tolerance settings, bench/settings.py)."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from gfobench.errors import InvalidOption
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One named tolerance setting: the numbers passed to every ``Solver.solve``."""
+
+    name: str
+    tol: float  # target accuracy in phi, passed as ``tol`` to Solver.solve
+    max_iter: int | None  # None: the algorithm's own ``default_max_iter``
+    time_limit: float  # seconds per solve, passed as ``time_limit``
+    description: str
 
 
 def _number(name: str, value: Any, integer: bool = False, positive: bool = True) -> Any:

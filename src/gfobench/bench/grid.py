@@ -27,8 +27,9 @@ import numpy as np
 from gfobench import algorithms
 from gfobench.algorithms import alarm
 from gfobench.algorithms.base import Solver, SolveResult, Status
+from gfobench.algorithms.worker.solves import measure
 from gfobench.bench.config import USER_SET, RunConfig, base_algorithm
-from gfobench.bench.measure import ReferenceCache, check, measure
+from gfobench.bench.measure import ReferenceCache, check
 from gfobench.bench.settings import Setting
 from gfobench.bench.stats import turn_order
 from gfobench.bench.store import storage

@@ -1,5 +1,6 @@
-"""One measurement: a timed solve with the garbage collector paused, and its check against
-the independent verifier and the reference optimum (computed once per problem).
+"""One measurement: a timed solve with the garbage collector paused (``measure``,
+algorithms/worker/solves.py), and its check against the independent verifier and the
+reference optimum (computed once per problem).
 
 A crash of the verifier or the reference is a harness fault: it is recorded in its own
 field (``Check.harness_error``), never as the algorithm's status.
@@ -7,43 +8,13 @@ field (``Check.harness_error``), never as the algorithm's status.
 
 from __future__ import annotations
 
-import gc
 import math
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 
-from gfobench.algorithms.base import Solver, SolveResult, Status
-from gfobench.bench.settings import Setting
+from gfobench.algorithms.base import SolveResult
 from gfobench.problems.problem import GraspProblem
 from gfobench.reliability.reference import Reference, reference_optimum
 from gfobench.reliability.verify import verify
-
-
-@contextmanager
-def gc_paused() -> Iterator[None]:
-    """The cyclic garbage collector off while a step is timed (as ``timeit`` does): a full
-    collection of the run's growing heap costs ~150 ms and would land on a random step."""
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was_enabled:
-            gc.enable()
-
-
-def measure(solver: Solver, problem: GraspProblem, setting: Setting, *,
-            start=None) -> SolveResult:
-    """One timed solve; an exception (which the harness should already catch) becomes a
-    ``failed`` SolveResult."""
-    try:
-        with gc_paused():
-            return solver.solve(problem, start=start, tol=setting.tol,
-                                max_iter=setting.max_iter, time_limit=setting.time_limit)
-    except Exception as exc:
-        return SolveResult(solver.name, Status.FAILED, None,
-                           message=f"{type(exc).__name__}: {exc}")
 
 
 @dataclass

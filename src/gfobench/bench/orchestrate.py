@@ -13,6 +13,7 @@ from typing import Protocol
 
 from gfobench import algorithms
 from gfobench.algorithms.base import Solver
+from gfobench.algorithms.worker.process import start_server
 from gfobench.bench.calibration import Calibration, pinned
 from gfobench.bench.config import ALL_SETS, RunConfig, base_algorithm, with_aa
 from gfobench.bench.convergence import collect_convergence
@@ -47,7 +48,6 @@ from gfobench.bench.trajectory import (
 from gfobench.bench.trajectory import info as trajectory_info
 from gfobench.bench.workers import distributed
 from gfobench.bench.workers.isolation import Isolation, grid_solver
-from gfobench.bench.workers.worker import start_server
 from gfobench.errors import GfobenchError, UnknownAlgorithm
 from gfobench.threads import limit_threads
 from gfobench.version import __version__

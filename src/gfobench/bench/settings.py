@@ -8,21 +8,10 @@ algorithm's own iteration cap (a Newton step and a gradient-flow step are not co
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
+from gfobench.algorithms.arguments import Setting  # one tolerance setting of the grid
 from gfobench.errors import GfobenchError
-
-
-@dataclass(frozen=True)
-class Setting:
-    """One tolerance setting of the grid."""
-
-    name: str
-    tol: float  # target accuracy in phi, passed as ``tol`` to Solver.solve
-    max_iter: int | None  # None: the algorithm's own ``default_max_iter``
-    time_limit: float  # seconds per solve, passed as ``time_limit``
-    description: str
-
 
 SETTINGS: dict[str, Setting] = {
     s.name: s

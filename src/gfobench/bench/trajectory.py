@@ -32,7 +32,8 @@ import numpy as np
 
 from gfobench.algorithms import alarm
 from gfobench.algorithms.base import Solver, SolveResult
-from gfobench.bench.measure import Check, ReferenceCache, check, gc_paused
+from gfobench.algorithms.worker.solves import gc_paused
+from gfobench.bench.measure import Check, ReferenceCache, check
 from gfobench.bench.settings import Setting
 from gfobench.bench.stats import turn_order
 from gfobench.bench.store import storage

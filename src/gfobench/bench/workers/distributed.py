@@ -32,6 +32,7 @@ from pathlib import Path
 from typing import Any
 
 from gfobench.algorithms.base import Solver
+from gfobench.algorithms.worker.process import can_isolate, thread_env
 from gfobench.bench.config import RunConfig
 from gfobench.bench.grid import (
     Case,
@@ -55,7 +56,6 @@ from gfobench.bench.workers.chunks import (
     probe,
 )
 from gfobench.bench.workers.isolation import Isolation, isolation_setup
-from gfobench.bench.workers.worker import can_isolate, thread_env
 from gfobench.errors import GfobenchError
 from gfobench.threads import limit_threads
 from gfobench.version import __version__

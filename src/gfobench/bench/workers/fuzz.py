@@ -9,7 +9,7 @@ solve is recorded as ``hang`` (a died worker: ``crashed``),
 the reference as "no reference", and the grasp's remaining algorithms go to the next free
 worker.  So a foreign solver hanging inside one call costs at most ``kill_after`` seconds
 and never a row.  With ``stop_late`` (the default) each worker also runs its solves under
-the alarm of algorithms/alarm.py (the one worker, bench/workers/worker.py): a solve still
+the alarm of algorithms/alarm.py (the one worker, algorithms/worker/process.py): a solve still
 running at ``1.2 T + 5 ms`` ends the worker at once and is recorded as ``stopped`` (the
 contract of issue 10: every solve returns in time or is stopped), the watchdog staying
 behind it for the rest.
@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 
 from gfobench.algorithms import alarm
-from gfobench.bench.workers.messages import Begin, Done, Ready, Reference, Row
-from gfobench.bench.workers.worker import STARTUP_S, WorkerProcess, WorkerSpec, make_solver
+from gfobench.algorithms.worker.messages import Begin, Done, Ready, Reference, Row
+from gfobench.algorithms.worker.process import STARTUP_S, WorkerProcess, WorkerSpec, make_solver
 from gfobench.problems.contact import Contact
 from gfobench.problems.fuzz_wide import GENERATORS, grasp_of
 from gfobench.problems.paper import example1

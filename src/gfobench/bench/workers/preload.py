@@ -1,6 +1,7 @@
-"""What the workers' fork server (worker.context) imports once: gfobench, every registered
-algorithm and their kernels (loaded from numba's cache, or compiled), so that a worker
-forked from it starts warm: its own warm-up then only builds its solver.
+"""What the benchmark adds to the workers' fork server (``process.preload``): after every
+algorithm's kernels (algorithms/worker/preload.py), the benchmark's requests (what a child
+unpickles: ``serve``, ``fuzz`` and their imports) and one control step (the trajectory's
+compiled fast path), so that a worker forked from it starts warm.
 
 Imported for that side effect only, by multiprocessing's fork server; a failure here
 leaves the workers to load what they need themselves.
@@ -10,25 +11,16 @@ from __future__ import annotations
 
 import numpy as np
 
-import gfobench.bench.workers.fuzz  # noqa: F401  (what a child unpickles: its requests,
-import gfobench.bench.workers.serve  # noqa: F401  the worker's loop and their imports)
-import gfobench.bench.workers.worker  # noqa: F401
-from gfobench import algorithms
+import gfobench.algorithms.worker.preload  # noqa: F401  (every algorithm, warm)
+import gfobench.bench.workers.fuzz  # noqa: F401  (the requests a child unpickles)
+import gfobench.bench.workers.serve  # noqa: F401
 from gfobench.problems.paper import experiment
 from gfobench.realtime.controller import GraspController
-from gfobench.threads import limit_children, limit_threads
+from gfobench.threads import limit_threads
 
 
-def warm_every_algorithm() -> None:
-    """``algorithms.warm`` of every registered algorithm (each solves two small grasps) and
-    one control step (the trajectory's compiled fast path)."""
-    limit_children()
-    limit_threads()
-    for name in algorithms.available():
-        try:
-            algorithms.warm(name)
-        except Exception:  # noqa: BLE001 - a worker of this algorithm warms up itself
-            pass
+def warm_control_step() -> None:
+    """One control step: the trajectory's compiled fast path."""
     try:
         p = experiment()
         ctl = GraspController(p.models, p.mu.tolist(), [c.mu_torsion for c in p.contacts])
@@ -38,4 +30,4 @@ def warm_every_algorithm() -> None:
     limit_threads()
 
 
-warm_every_algorithm()
+warm_control_step()

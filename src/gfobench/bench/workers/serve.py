@@ -1,8 +1,5 @@
-"""The requests of the grid and the trajectory passes, served in a worker (worker.py).
-
-A grid task: a problem and setting, ``warmup`` unrecorded solves, one timed solve per
-repetition, each result sent as soon as it is measured (``Result``), the next timed solve
-only once the parent has checked it (``Next``).  A trajectory pass: a step (``Step``),
+"""The trajectory's request, served in a worker (algorithms/worker/; the grid's is
+``solves.GridTask`` there): a pass from a step, each step measured and sent (``Step``),
 then wait for ``Next`` (``Stop``: the pass ends there).
 """
 
@@ -12,40 +9,12 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any
 
-from gfobench.algorithms import alarm
 from gfobench.algorithms.base import Solver
-from gfobench.bench.measure import measure
+from gfobench.algorithms.worker.messages import Error, Next, Step
+from gfobench.algorithms.worker.solves import only
 from gfobench.bench.settings import Setting
 from gfobench.bench.trajectory import local_steps
-from gfobench.bench.workers.messages import Error, Next, Result, Step
-from gfobench.problems.problem import GraspProblem
 from gfobench.problems.trajectory import Trajectory
-
-
-def _only(solvers: dict[str, Solver]) -> Solver:
-    (solver,) = solvers.values()  # an algorithm's worker: one solver
-    return solver
-
-
-@dataclass(frozen=True)
-class GridTask:
-    """Time ``reps`` solves of ``problem`` at ``setting`` after ``warmup`` unrecorded ones."""
-
-    problem: GraspProblem
-    setting: Setting
-    warmup: int
-    reps: tuple[int, ...]
-
-    def serve(self, conn: Connection, solvers: dict[str, Solver]) -> None:
-        solver = _only(solvers)
-        self.problem.prepare()  # grasp data off the clock
-        with alarm.paused():  # a warm-up absorbs first-call costs: the hard limit bounds it
-            for _ in range(self.warmup):
-                measure(solver, self.problem, self.setting)
-        for i, r in enumerate(self.reps):
-            if i:
-                conn.recv()  # Next: the parent has checked the last result
-            conn.send(Result(r, measure(solver, self.problem, self.setting)))
 
 
 @dataclass(frozen=True)
@@ -59,7 +28,7 @@ class StepsTask:
     x_prev: Any
 
     def serve(self, conn: Connection, solvers: dict[str, Solver]) -> None:
-        solver = _only(solvers)
+        solver = only(solvers)
         solver._offline_cache.clear()  # as a fresh worker: none of the grid's history
         try:
             for out in local_steps(solver, self.setting, self.traj, self.mode, self.start,

@@ -1,8 +1,8 @@
-"""What travels between a worker and its parent (worker.py): typed, never positional.
+"""What travels between a worker and its parent (process.py): typed, never positional.
 
-Requests are dataclasses with a ``serve(conn, solvers)`` run in the child (serve.py: a
-grid task and a trajectory pass; fuzz.py: a fuzz grasp); the control messages and the
-replies are defined here.
+Requests are dataclasses with a ``serve(conn, solvers)`` run in the child (solves.py: a
+grid task; bench/workers/serve.py: a trajectory pass; bench/workers/fuzz.py: a fuzz
+grasp); the control messages and the replies are defined here.
 """
 
 from __future__ import annotations

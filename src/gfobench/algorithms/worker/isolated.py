@@ -1,7 +1,7 @@
 """``gfobench.solve(..., isolate=True)``: one solve in a worker process under the alarm
 (issue 20, item 4), for the calls a time limit cannot stop from inside the process.
 
-The worker is the grid's (``bench.workers.isolation.Worker``, a fresh interpreter: one
+The worker is the grid's (``solves.SolveWorker``, a fresh interpreter: one
 algorithm's start, not the fork server's load of every algorithm): built once
 per (algorithm, options) and kept (at most ``KEPT``), warmed up on Example 1, its solves
 under the alarm of algorithms/alarm.py.  A solve still running at ``1.2 T + 5 ms`` of the
@@ -19,15 +19,15 @@ from collections import OrderedDict
 from typing import Any
 
 from gfobench import algorithms
+from gfobench.algorithms.arguments import Setting
 from gfobench.algorithms.base import Solver, SolveResult
-from gfobench.bench.settings import Setting
-from gfobench.bench.workers.isolation import HardLimits, Worker
-from gfobench.bench.workers.worker import Factory
+from gfobench.algorithms.worker.process import Factory
+from gfobench.algorithms.worker.solves import HardLimits, SolveWorker
 from gfobench.errors import InvalidOption
 from gfobench.problems.problem import GraspProblem
 
 KEPT = 4  # workers kept alive (one per algorithm and options), the oldest stopped
-_workers: OrderedDict[tuple, Worker] = OrderedDict()
+_workers: OrderedDict[tuple, SolveWorker] = OrderedDict()
 
 
 def _build(options: tuple, name: str) -> Solver:
@@ -36,12 +36,12 @@ def _build(options: tuple, name: str) -> Solver:
 
 
 def _worker(algorithm: str, options: dict[str, Any], limits: HardLimits | None,
-            factory: Factory | None) -> Worker:
+            factory: Factory | None) -> SolveWorker:
     key = (algorithm, tuple(sorted(options.items())), factory)
     worker = _workers.get(key)
     if worker is None:
-        worker = Worker(algorithm, factory or functools.partial(_build, key[1]), limits,
-                        warm=False)
+        worker = SolveWorker(algorithm, factory or functools.partial(_build, key[1]), limits,
+                             warm=False)
         _workers[key] = worker
         if len(_workers) > KEPT:
             _workers.popitem(last=False)[1].stop()

@@ -1,5 +1,6 @@
-"""The one worker: a process that solves under a limit, for the grid, the trajectory
-passes, the fuzz and a dask worker's foreign algorithms.
+"""The one worker: a process that solves under a limit, for ``gfobench.solve(...,
+isolate=True)``, the grid, the trajectory passes, the fuzz and a dask worker's foreign
+algorithms.
 
 The child (``child_main``) builds its solvers (``factory(name)``, pickled by name), limits
 every BLAS/OpenMP pool to one thread, warms up, installs the alarm (algorithms/alarm.py),
@@ -13,6 +14,7 @@ died (its alarm: ``time_limit``, stopped at ``1.2 T + 5 ms``; else ``crashed`` w
 code).  Workers are forks of a warm fork server (``context``: multiprocessing's
 forkserver, which imports gfobench and loads every algorithm's kernels once, preload.py),
 so a start costs a fork, not an import and a cache load; ``spawn`` where there is none.
+A caller whose requests are defined elsewhere has the server import them too (``preload``).
 """
 
 from __future__ import annotations
@@ -28,12 +30,13 @@ from typing import Any
 
 from gfobench.algorithms import alarm, get
 from gfobench.algorithms.base import Solver, Status
-from gfobench.bench.workers.messages import Lost, Quit, Ready, Reply
+from gfobench.algorithms.worker.messages import Lost, Quit, Ready, Reply
 from gfobench.problems.problem import GraspProblem
 from gfobench.threads import THREAD_VARS, limit_children, limit_threads
 
 STARTUP_S = 300.0  # s for a fresh worker to import, load numba caches and warm up
-PRELOAD = "gfobench.bench.workers.preload"  # what the fork server imports once
+#: what the fork server imports once, in order (``preload`` adds to it)
+PRELOAD: list[str] = ["gfobench.algorithms.worker.preload"]
 
 Factory = Callable[[str], Solver]
 
@@ -43,12 +46,19 @@ def make_solver(name: str) -> Solver:
     return get(name, record=False)
 
 
+def preload(module: str) -> None:
+    """Have the warm fork server import ``module`` too (a caller's requests and what they
+    run: a child then unpickles them at no import cost); before the server starts."""
+    if module not in PRELOAD:
+        PRELOAD.append(module)
+
+
 def context(warm: bool = True) -> Any:
     """The start method of the workers: a fork of the warm fork server (``warm``, where
     the platform has one), else ``spawn`` (a fresh interpreter)."""
     if warm and "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload([PRELOAD])
+        ctx.set_forkserver_preload(list(PRELOAD))
         return ctx
     return mp.get_context("spawn")
 
