@@ -23,9 +23,13 @@ Usage::
   wrench, strict cone membership relative to the force scale, the gap in phi to
   ``gfobench.reference_optimum`` for max-det algorithms; verdicts ``verified``, ``false
   optimal``, ``false infeasible``, ...), and by ``gfobench.verify`` for comparison;
-- output: ``<out>/rows.parquet`` (one row per solve; rows.csv when pyarrow is missing),
-  ``<out>/table.md`` (algorithm x category) and ``<out>/worst.md``, the table printed.
-  Rows are checkpointed every 200 grasps, so a long run that is stopped keeps its rows.
+- output, through the benchmark's store (``gfobench.bench.fuzz_run``): ``<out>/fuzz.parquet``
+  (one row per solve, the ``FUZZ`` schema; every row journaled as soon as it is judged),
+  ``<out>/metadata.json`` (each start, with the run's key), and at the end
+  ``<out>/table.md`` (algorithm x category), ``<out>/worst.md`` and ``<out>/run.json``, the
+  table printed.  A run that is stopped or killed resumes with the same command: only the
+  (grasp, algorithm) pairs without a row are judged; ``--out`` holding another
+  configuration (or rows of another commit) is refused (exit 2).
 
 Reproduce one row's grasp: ``grasp_of(seed, index, generator)`` from
 ``gfobench.problems.fuzz_wide`` (the generator is in run.json; "classic" when absent).
@@ -34,9 +38,7 @@ Reproduce one row's grasp: ``grasp_of(seed, index, generator)`` from
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -46,10 +48,8 @@ if str(SRC) not in sys.path:
     sys.path.insert(0, str(SRC))
 
 import gfobench  # noqa: E402
-from gfobench.bench.workers.fuzz import FuzzPool  # noqa: E402
-from gfobench.reliability import frame, markdown, summarize, worst  # noqa: E402
-
-CHECKPOINT = 200  # grasps between writes of the rows
+from gfobench.bench.fuzz_run import FuzzConfig, describe, run_fuzz  # noqa: E402
+from gfobench.reliability import markdown, summarize  # noqa: E402
 
 
 def _args(argv: list[str] | None) -> argparse.Namespace:
@@ -74,88 +74,43 @@ def _args(argv: list[str] | None) -> argparse.Namespace:
     return ap.parse_args(argv)
 
 
-def _git_commit() -> str | None:
-    """The commit of the code that ran (None outside a git checkout)."""
-    try:
-        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=SRC, capture_output=True,
-                             text=True, timeout=10)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip() or None
-
-
-def _write(rows: list[dict], out: Path) -> Path:
-    df = frame(rows)
-    try:
-        path = out / "rows.parquet"
-        df.to_parquet(path.with_suffix(".tmp"), index=False)
-    except ImportError:
-        path = out / "rows.csv"
-        df.to_csv(path.with_suffix(".tmp"), index=False)
-    path.with_suffix(".tmp").replace(path)
-    return path
+def config(args: argparse.Namespace) -> FuzzConfig:
+    """The run's configuration from the command line."""
+    indices = tuple(sorted(set(args.indices))) if args.indices else None
+    return FuzzConfig(args.out, tuple(args.algorithms or gfobench.available()),
+                      len(indices) if indices else args.count,
+                      indices[0] if indices else args.start, indices, args.seed,
+                      args.generator, args.time_limit, args.workers, args.kill_after,
+                      args.stop_late)
 
 
 def main(argv: list[str] | None = None) -> int:
     args = _args(argv)
-    algorithms = args.algorithms or gfobench.available()
-    unknown = sorted(set(algorithms) - set(gfobench.available()))
+    cfg = config(args)
+    unknown = sorted(set(cfg.algorithms) - set(gfobench.available()))
     if unknown:
         print(f"unknown algorithm(s): {', '.join(unknown)}", file=sys.stderr)
         return 2
-    args.out.mkdir(parents=True, exist_ok=True)
-    indices = sorted(set(args.indices)) if args.indices else range(args.start,
-                                                                   args.start + args.count)
-    if args.indices:
-        args.count, args.start = len(indices), indices[0]
-    rows: list[dict] = []
     t0 = time.monotonic()
-    pool = FuzzPool(args.seed, algorithms, args.time_limit, args.workers, args.kill_after,
-                    stop_late=args.stop_late, generator=args.generator)
 
-    def progress(done: int) -> None:
-        if done % 50 == 0 or done == args.count:
+    def progress(done: int, todo: int) -> None:
+        if done % 50 == 0 or done == todo:
             el = time.monotonic() - t0
-            eta = el / done * (args.count - done)
-            print(f"{done}/{args.count} grasps, {len(rows)} solves, {el:.0f} s, "
-                  f"eta {eta:.0f} s, worker restarts {pool.restarts}", file=sys.stderr,
-                  flush=True)
-        if done % CHECKPOINT == 0:
-            _write(rows, args.out)
+            print(f"{done}/{todo} grasps, {el:.0f} s, eta {el / done * (todo - done):.0f} s",
+                  file=sys.stderr, flush=True)
 
-    for row in pool.run(indices, on_grasp=progress):
-        rows.append(row)
-    elapsed = time.monotonic() - t0
-    path = _write(rows, args.out)
-    df = frame(rows)
-    table = summarize(df)
-    text = markdown(table)
-    (args.out / "table.md").write_text(
-        f"# Fuzz reliability: {args.count} {args.generator} grasps (seed {args.seed}, "
-        + (f"indices {', '.join(map(str, indices))}), " if args.indices else
-           f"from {args.start}), ")
-        +
-        f"time_limit {args.time_limit} s\n\n{text}\n")
-    worst_cases = worst(df)
-    lines = []
-    for alg, cases in worst_cases.items():
-        lines.append(f"## {alg}\n")
-        lines.extend(f"- {c}" for c in cases)
-        lines.append("")
-    (args.out / "worst.md").write_text("# Worst cases per algorithm\n\n" + "\n".join(lines))
-    (args.out / "run.json").write_text(json.dumps({
-        "count": args.count, "start": args.start, "indices": args.indices, "seed": args.seed,
-        "generator": args.generator,
-        "algorithms": algorithms, "time_limit": args.time_limit, "workers": args.workers,
-        "kill_after": args.kill_after, "stop_late": args.stop_late, "elapsed_s": elapsed,
-        "rows": len(rows),
-        "worker_restarts": pool.restarts, "alarm_stops": pool.stops, "command": " ".join(sys.argv),
-        "git_commit": _git_commit()}, indent=1))
-    print(text + "\n")
-    print(markdown(summarize(df, by_category=False)))
-    print(f"\nper category: {args.out / 'table.md'}; worst cases: {args.out / 'worst.md'}; "
-          f"rows: {path}; {len(rows)} solves in {elapsed:.0f} s, "
-          f"{pool.restarts} worker restarts")
+    command = " ".join(sys.argv) if argv is None else "scripts/fuzz.py " + " ".join(argv)
+    try:
+        summary = run_fuzz(cfg, command=command, on_grasp=progress)
+    except gfobench.GfobenchError as exc:
+        print(f"scripts/fuzz.py: error: {exc}", file=sys.stderr)
+        return 2
+    print(markdown(summarize(summary.rows)) + "\n")
+    print(describe(summary))
+    print(f"\nper category: {cfg.out / 'table.md'}; worst cases: {cfg.out / 'worst.md'}; "
+          f"rows: {cfg.out / 'fuzz.parquet'}; {summary.judged} solves judged in "
+          f"{summary.elapsed_s:.0f} s ({len(summary.rows)} stored), {summary.restarts} "
+          "worker restarts")
     return 0
 
 

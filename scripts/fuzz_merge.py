@@ -9,7 +9,9 @@ Usage::
 
 The parts must share seed, algorithms and time limit and cover consecutive grasp ranges
 without overlap; the merged ``run.json`` lists every part (its command, commit, range and
-time), ``table.md`` / ``worst.md`` are rebuilt from all rows.
+time), ``table.md`` / ``worst.md`` are rebuilt from all rows.  The rows are the parts'
+store tables (``fuzz.parquet``, the FUZZ schema), merged into one; parts from before the
+fuzz went through the store (``rows.parquet``) merge into a ``rows.parquet``.
 """
 
 from __future__ import annotations
@@ -25,6 +27,8 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 if str(SRC) not in sys.path:
     sys.path.insert(0, str(SRC))
 
+from gfobench.bench.store.schema import FUZZ  # noqa: E402
+from gfobench.bench.store.storage import read_fuzz_rows, write_parquet  # noqa: E402
 from gfobench.reliability import markdown, summarize, worst  # noqa: E402
 
 SHARED = ("seed", "generator", "algorithms", "time_limit", "kill_after", "stop_late")
@@ -51,7 +55,10 @@ def main(argv: list[str] | None = None) -> int:
                   "(gap or overlap)", file=sys.stderr)
             return 2
         end += metas[i]["count"]
-    frames = [pd.read_parquet(args.parts[i] / "rows.parquet") for i in order]
+    frames = [read_fuzz_rows(args.parts[i]) for i in order]
+    if any(f is None for f in frames):
+        print("a part has no rows", file=sys.stderr)
+        return 2
     df = pd.concat(frames, ignore_index=True)
     first, count = metas[order[0]]["start"], end - metas[order[0]]["start"]
     per_algorithm = df.groupby("algorithm")["index"].nunique()
@@ -62,7 +69,10 @@ def main(argv: list[str] | None = None) -> int:
               "algorithm)", file=sys.stderr)
         return 2
     args.out.mkdir(parents=True, exist_ok=True)
-    df.to_parquet(args.out / "rows.parquet", index=False)
+    if all((args.parts[i] / f"{FUZZ.name}.parquet").exists() for i in order):
+        write_parquet(df, FUZZ, args.out / f"{FUZZ.name}.parquet")  # the store's table
+    else:  # parts from before the fuzz went through the store: their files as they were
+        df.to_parquet(args.out / "rows.parquet", index=False)
     m0 = metas[order[0]]
     (args.out / "table.md").write_text(
         f"# Fuzz reliability: {count} grasps (seed {m0['seed']}, from {first}), "

@@ -29,7 +29,8 @@ LAYERS = [
     {"gfobench.bench.store"},  # schemas, journaled tables, run directory, metadata
     {"gfobench.bench", "gfobench.sim"},  # the experiments: they take a row source
     {"gfobench.bench.workers"},  # the bench's requests on the one worker; dask
-    {"gfobench.bench.orchestrate"},  # the whole run: experiments on workers, into the store
+    {"gfobench.bench.orchestrate",  # the whole run: experiments on workers, into the store
+     "gfobench.bench.fuzz_run"},  # the fuzz's run: the fuzz's workers, into the store
     {"gfobench.report"},
     {"gfobench.commands"},  # cli.py (the entry point) and one module per subcommand
 ]

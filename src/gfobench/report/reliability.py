@@ -1,25 +1,18 @@
 """The reliability section: the fuzz runs stored beside the benchmark (``OUT/fuzz*/``,
-written by ``scripts/fuzz.py``), one table per run, per algorithm over all categories."""
+written by ``scripts/fuzz.py``, bench/fuzz_run.py), one table per run, per algorithm over
+all categories."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-import pandas as pd
-
+from gfobench.bench.store.storage import read_fuzz_rows
 from gfobench.reliability.table import markdown, summarize
 
 #: columns of the report's table (the run's own table.md has every column, per category)
 SHOWN = ("grasps", "hard", "hard_solved_%", "solved_%", "verified", "false_opt",
          "false_inf", "infeasible", "other", "killed", "stopped", "crashed", "late")
-
-
-def _rows(run: Path) -> pd.DataFrame | None:
-    for name, read in (("rows.parquet", pd.read_parquet), ("rows.csv", pd.read_csv)):
-        if (run / name).exists():
-            return read(run / name)
-    return None
 
 
 def _made_by(meta: dict) -> str:
@@ -42,7 +35,7 @@ def reliability_section(out: Path | None) -> str:
     runs = sorted(p for p in Path(out).glob("fuzz*") if p.is_dir())
     parts: list[str] = []
     for run in runs:
-        df = _rows(run)
+        df = read_fuzz_rows(run)
         if df is None or df.empty:
             continue
         meta = json.loads((run / "run.json").read_text()) if (run / "run.json").exists() else {}

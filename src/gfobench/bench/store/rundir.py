@@ -23,6 +23,10 @@ from gfobench.errors import GfobenchError, RunDirError
 #: with another number of workers or on another cluster)
 NOT_IN_KEY = ("out", "rerun", "workers", "scheduler", "chunk_s", "in_process")
 LOCK = ".lock"
+#: the files that hold a run's rows: the benchmark's, the fuzz's (and the fuzz's before it
+#: went through the store: rows.parquet, rows.csv)
+RESULT_FILES = ("results.parquet", "trajectory.parquet", "fuzz.parquet", "rows.parquet",
+                "rows.csv")
 
 
 def run_key(config: Mapping[str, Any], version: str, commit: str | None) -> dict:
@@ -38,8 +42,7 @@ def digest(key: Mapping[str, Any]) -> str:
 def holds_results(out: Path) -> bool:
     """True when ``out`` has any stored or journaled rows."""
     out = Path(out)
-    return any((out / f).exists() for f in ("results.parquet", "trajectory.parquet")) or any(
-        out.glob(".*.journal.jsonl"))
+    return any((out / f).exists() for f in RESULT_FILES) or any(out.glob(".*.journal.jsonl"))
 
 
 def _plain(value: Any) -> Any:

@@ -2,7 +2,8 @@
 
 ``RESULTS`` has one row per solve (problem, algorithm, settings, repetition); ``TRAJECTORY``
 one row per control step of the trajectory experiment; ``CONVERGENCE`` and ``GRADIENT_PATH``
-hold the per-iteration data behind the convergence plots.
+hold the per-iteration data behind the convergence plots; ``FUZZ`` one row per judged solve
+of the reliability fuzz (bench/fuzz_run.py; the verdicts: reliability/judge.py).
 """
 
 from __future__ import annotations
@@ -18,13 +19,14 @@ from gfobench.errors import SchemaError
 
 _KINDS = {"string": str, "int64": int, "float64": float, "bool": bool, "list": list}
 _ARROW = {"string": pa.string(), "int64": pa.int64(), "float64": pa.float64(),
-          "bool": pa.bool_(), "list": pa.list_(pa.float64())}
+          "bool": pa.bool_(), "maybe_bool": pa.bool_(), "list": pa.list_(pa.float64())}
 
 
 @dataclass(frozen=True)
 class Schema:
     """Ordered column names and dtypes (``string``, ``int64``, ``float64``, ``bool``,
-    ``list`` = list of float64), and the columns that identify a row."""
+    ``maybe_bool`` = a bool or None: not checked, ``list`` = list of float64), and the
+    columns that identify a row."""
 
     name: str
     columns: tuple[tuple[str, str], ...]
@@ -76,6 +78,8 @@ class Schema:
                 ok = pd.api.types.is_integer_dtype(col) and not pd.api.types.is_bool_dtype(col)
             elif t == "bool":
                 ok = pd.api.types.is_bool_dtype(col)
+            elif t == "maybe_bool":
+                ok = all(_maybe_bool(v) for v in col)
             elif t == "string":
                 ok = pd.api.types.is_string_dtype(col) and all(isinstance(v, str) for v in col)
             else:
@@ -88,6 +92,9 @@ class Schema:
                                    dtype=object)
             elif t == "string":
                 out[c] = col.astype(object)
+            elif t == "maybe_bool":
+                out[c] = pd.Series([None if v is None or v != v else bool(v) for v in col],
+                                   index=df.index, dtype=object)
             else:
                 out[c] = col.astype(t)
         return pd.DataFrame(out, index=df.index)
@@ -111,11 +118,21 @@ class Schema:
         data = {c: [r[c] for r in rows] for c in self._names}
         cols = {}
         for c, t in self.columns:
-            cols[c] = pd.Series(data[c], dtype=object if t in ("string", "list") else t)
+            cols[c] = pd.Series(data[c], dtype=(object if t in ("string", "list", "maybe_bool")
+                                                else t))
         return pd.DataFrame(cols)
 
 
+def _maybe_bool(v: object) -> bool:
+    """A bool, or nothing (None, or NaN as pandas fills a missing one)."""
+    return v is None or isinstance(v, (bool, np.bool_)) or (isinstance(v, float) and v != v)
+
+
 def _value(table: str, column: str, kind: str, v: object):
+    if kind == "maybe_bool":
+        if not _maybe_bool(v):
+            raise SchemaError(f"{table} row: {column}={v!r} is not a bool or None")
+        return None if v is None or v != v else bool(v)
     want = _KINDS[kind]
     if kind == "float64":
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer,
@@ -224,5 +241,63 @@ GRADIENT_PATH = Schema(
     key=("problem", "step"),
 )
 
+FUZZ = Schema(
+    "fuzz",
+    (
+        # the grasp: regenerate it with problems.fuzz_wide.grasp_of(seed, index, generator)
+        ("index", "int64"),
+        ("category", "string"),
+        ("name", "string"),
+        ("k", "int64"),  # contacts
+        ("models", "string"),
+        ("wrench_norm", "float64"),  # |f_o| [N]
+        ("size", "float64"),  # max |position| [m]
+        ("mu_min", "float64"),
+        ("rank_G", "int64"),
+        ("cond_GGt", "float64"),
+        ("seed", "int64"),
+        ("time_limit", "float64"),  # [s] per solve; nan: none
+        ("algorithm", "string"),
+        # its reference (judge.ReferenceInfo): optimum, infeasible or no reference
+        ("reference", "string"),
+        ("phi_star", "float64"),
+        ("reference_s", "float64"),
+        ("reference_message", "string"),
+        # the solve; a solve that never returned (hang, stopped, crashed, exception) has
+        # nan, 0 (iterations) and None (the maybe_bool claims and checks) for the rest
+        ("status", "string"),
+        ("message", "string"),
+        ("wall_s", "float64"),
+        ("solve_s", "float64"),  # setup + on-line
+        ("online_s", "float64"),  # the on-line solve (the time-limit contract)
+        ("iterations", "int64"),
+        ("maxdet", "maybe_bool"),
+        ("strict", "maybe_bool"),
+        ("exact_cones", "maybe_bool"),
+        ("tol", "float64"),
+        ("hang", "bool"),  # wall_s > judge.HANG_S, or killed
+        ("verdict", "string"),  # judge.VERDICTS
+        ("failed", "string"),  # the failed checks, ";"-separated
+        ("verify_ok", "maybe_bool"),  # gfobench.verify's verdict, for comparison
+        ("verify_error", "string"),
+        # the checks of a result with forces (nan / None without x)
+        ("balance_rel", "float64"),
+        ("balance_abs", "float64"),
+        ("force_scale", "float64"),
+        ("balance_floor", "maybe_bool"),
+        ("cone_rel", "float64"),
+        ("phi", "float64"),
+        ("balance_ok", "maybe_bool"),
+        ("cone_ok", "maybe_bool"),
+        ("gap", "float64"),
+        ("gap_allowed", "float64"),
+        ("gap_ok", "maybe_bool"),
+        ("excess", "float64"),  # how far the worst failed check is exceeded
+    ),
+    key=("index", "algorithm"),
+)
+#: what a fuzz row holds where its solve did not say (a solve that never returned)
+FUZZ_MISSING = {"string": "", "float64": float("nan"), "int64": 0, "maybe_bool": None}
+
 SCHEMAS: dict[str, Schema] = {s.name: s for s in (RESULTS, TRAJECTORY, CONVERGENCE,
-                                                 GRADIENT_PATH)}
+                                                 GRADIENT_PATH, FUZZ)}

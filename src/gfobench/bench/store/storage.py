@@ -22,7 +22,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from gfobench.bench.store.schema import Schema
+from gfobench.bench.store.schema import FUZZ, Schema
 from gfobench.errors import GfobenchError, SchemaError
 
 
@@ -58,6 +58,19 @@ def write_json(data: object, path: Path) -> None:
 def read_table(out: Path, schema: Schema) -> pd.DataFrame:
     """The stored rows of one table (parquet + journal), checked; empty if none."""
     return Table(out, schema, create=False).frame()
+
+
+def read_fuzz_rows(run: Path) -> pd.DataFrame | None:
+    """A fuzz directory's rows: the store's (``fuzz.parquet`` and its journal), else the
+    files of the runs before the fuzz went through the store (``rows.parquet``,
+    ``rows.csv``, read as written); None without rows."""
+    run = Path(run)
+    if (run / f"{FUZZ.name}.parquet").exists() or (run / f".{FUZZ.name}.journal.jsonl").exists():
+        return read_table(run, FUZZ)
+    for name, read in (("rows.parquet", pd.read_parquet), ("rows.csv", pd.read_csv)):
+        if (run / name).exists():
+            return read(run / name)
+    return None
 
 
 DISCARD = "__discard__"  # a journal line that removes the row with this key

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from multiprocessing.connection import Connection, wait
@@ -226,10 +226,15 @@ class FuzzPool:
         get ``reference_kill_after``, a solve ``kill_after``."""
         return self.reference_kill_after if slot.phase in ("", "reference") else self.kill_after
 
-    def run(self, indices: Sequence[int],
-            on_grasp: Callable[[int], None] | None = None) -> Any:
-        """Yield one row per (grasp, algorithm); ``on_grasp(done)`` after each grasp."""
-        pending: deque[Task] = deque((int(i), self.algorithms, None) for i in indices)
+    def run(self, indices: Sequence[int], on_grasp: Callable[[int], None] | None = None,
+            done: Collection[tuple[int, str]] = ()) -> Any:
+        """Yield one row per (grasp, algorithm) but the pairs ``done`` (judged already: a
+        resumed run); ``on_grasp(done)`` after each grasp."""
+        pending: deque[Task] = deque()
+        for i in indices:
+            algs = tuple(a for a in self.algorithms if (int(i), a) not in done)
+            if algs:
+                pending.append((int(i), algs, None))
         self.max_restarts = MAX_RESTARTS + len(pending) // 10
         for slot in self.slots:
             self._start(slot)
