@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from gfobench.algorithms.worker.process import make_solver
@@ -34,7 +35,7 @@ from gfobench.bench.store.metadata import (
 )
 from gfobench.bench.store.rundir import RunLock, check_resumable, run_key
 from gfobench.bench.store.schema import FUZZ, FUZZ_MISSING
-from gfobench.bench.workers.fuzz import KILL_AFTER, FuzzPool
+from gfobench.bench.workers.fuzz import KILL_AFTER, REFERENCE_KILL_AFTER, FuzzPool
 from gfobench.reliability.table import markdown, summarize, worst
 from gfobench.version import __version__
 
@@ -71,6 +72,8 @@ class FuzzConfig:
 
 @dataclass
 class FuzzSummary:
+    """What a call of ``run_fuzz`` leaves: every row of the directory, and its own work."""
+
     rows: pd.DataFrame  # every stored row, by grasp, then algorithm
     judged: int  # solves judged by this call (the rest were stored)
     elapsed_s: float  # this call's
@@ -88,16 +91,15 @@ def fuzz_row(row: dict[str, Any]) -> dict[str, Any]:
 def ordered(df: pd.DataFrame, algorithms: Sequence[str]) -> pd.DataFrame:
     """The rows by grasp, then in the run's algorithm order (a resumed run's rows, or
     several workers' interleaved ones, in the order of one uninterrupted serial run)."""
-    rank = {a: i for i, a in enumerate(algorithms)}
-    order = sorted(range(len(df)), key=lambda i: (int(df["index"].iloc[i]),
-                                                  rank.get(df["algorithm"].iloc[i], -1)))
+    rank = df["algorithm"].map({a: i for i, a in enumerate(algorithms)}).fillna(-1)
+    order = np.lexsort((rank.to_numpy(), df["index"].to_numpy()))
     return df.iloc[order].reset_index(drop=True)
 
 
 def run_fuzz(config: FuzzConfig, *, command: str = "scripts/fuzz.py",
              factory: Callable[[str], Any] = make_solver,
              on_grasp: Callable[[int, int], None] | None = None,
-             reference_kill_after: float | None = None) -> FuzzSummary:
+             reference_kill_after: float = REFERENCE_KILL_AFTER) -> FuzzSummary:
     """Judge every (grasp, algorithm) of ``config`` that ``config.out`` has no row for;
     ``on_grasp(done, todo)`` after each grasp; ``factory``: how a worker builds a solver
     (tests); RunDirError for a directory that holds other results."""
@@ -113,11 +115,9 @@ def run_fuzz(config: FuzzConfig, *, command: str = "scripts/fuzz.py",
         grasps = config.grasps()
         done = table.keys()
         todo = sum(any((i, a) not in done for a in config.algorithms) for i in grasps)
-        extra = {} if reference_kill_after is None else {
-            "reference_kill_after": reference_kill_after}
         pool = FuzzPool(config.seed, config.algorithms, config.time_limit, config.workers,
-                        config.kill_after, factory=factory, stop_late=config.stop_late,
-                        generator=config.generator, **extra)
+                        config.kill_after, reference_kill_after, factory=factory,
+                        stop_late=config.stop_late, generator=config.generator)
         t0, judged, finished = time.monotonic(), 0, False
         try:
             for row in pool.run(grasps, done=done, on_grasp=None if on_grasp is None
