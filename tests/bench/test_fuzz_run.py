@@ -130,3 +130,18 @@ def test_runs_made_in_pieces_merge_and_the_report_reads_the_store(uninterrupted,
     pd.testing.assert_frame_equal(_rows(merged), _rows(whole[whole["index"] < 6]))
     text = reliability_section(tmp_path / "results")
     assert "fuzz-merged: 6 adversarial grasps" in text and "| liu-li |" in text
+
+
+def test_a_check_not_made_is_stored_as_none_and_a_wrong_value_refused(uninterrupted, tmp_path):
+    from gfobench.errors import SchemaError
+
+    row = storage.read_table(uninterrupted[0], FUZZ).iloc[0].to_dict()
+    rows = [row | {"index": 100, "gap_ok": None}, row | {"index": 101, "gap_ok": True}]
+    with storage.Table(tmp_path, FUZZ) as table:
+        table.add(rows)
+    journal = storage.Table(tmp_path, FUZZ, create=False)  # parquet and journal, read back
+    assert [r["gap_ok"] for r in journal.rows()] == [None, True]
+    (tmp_path / ".fuzz.journal.jsonl").unlink()  # the parquet file alone
+    assert list(storage.read_table(tmp_path, FUZZ)["gap_ok"]) == [None, True]
+    with pytest.raises(SchemaError, match="gap_ok='yes' is not a bool or None"):
+        storage.Table(tmp_path, FUZZ).add([row | {"gap_ok": "yes"}])
