@@ -9,7 +9,7 @@ solve is recorded as ``hang`` (a died worker: ``crashed``),
 the reference as "no reference", and the grasp's remaining algorithms go to the next free
 worker.  So a foreign solver hanging inside one call costs at most ``kill_after`` seconds
 and never a row.  With ``stop_late`` (the default) each worker also runs its solves under
-the alarm of algorithms/alarm.py (the one worker, bench/workers/worker.py): a solve still
+the alarm of algorithms/alarm.py (the one worker, algorithms/worker/process.py): a solve still
 running at ``1.2 T + 5 ms`` ends the worker at once and is recorded as ``stopped`` (the
 contract of issue 10: every solve returns in time or is stopped), the watchdog staying
 behind it for the rest.
@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from multiprocessing.connection import Connection, wait
@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 
 from gfobench.algorithms import alarm
-from gfobench.bench.workers.messages import Begin, Done, Ready, Reference, Row
-from gfobench.bench.workers.worker import STARTUP_S, WorkerProcess, WorkerSpec, make_solver
+from gfobench.algorithms.worker.messages import Begin, Done, Ready, Reference, Row
+from gfobench.algorithms.worker.process import STARTUP_S, WorkerProcess, WorkerSpec, make_solver
 from gfobench.problems.contact import Contact
 from gfobench.problems.fuzz_wide import GENERATORS, grasp_of
 from gfobench.problems.paper import example1
@@ -226,10 +226,15 @@ class FuzzPool:
         get ``reference_kill_after``, a solve ``kill_after``."""
         return self.reference_kill_after if slot.phase in ("", "reference") else self.kill_after
 
-    def run(self, indices: Sequence[int],
-            on_grasp: Callable[[int], None] | None = None) -> Any:
-        """Yield one row per (grasp, algorithm); ``on_grasp(done)`` after each grasp."""
-        pending: deque[Task] = deque((int(i), self.algorithms, None) for i in indices)
+    def run(self, indices: Sequence[int], on_grasp: Callable[[int], None] | None = None,
+            done: Collection[tuple[int, str]] = ()) -> Any:
+        """Yield one row per (grasp, algorithm) but the pairs ``done`` (judged already: a
+        resumed run); ``on_grasp(done)`` after each grasp."""
+        pending: deque[Task] = deque()
+        for i in indices:
+            algs = tuple(a for a in self.algorithms if (int(i), a) not in done)
+            if algs:
+                pending.append((int(i), algs, None))
         self.max_restarts = MAX_RESTARTS + len(pending) // 10
         for slot in self.slots:
             self._start(slot)
