@@ -35,8 +35,8 @@ from gfobench.problems.problem import GraspProblem
 #: status names indexed by the kernel's code; the last entry: bad grasp data
 _NAMES = np.array([KKT_STATUS[c] for c in range(len(KKT_STATUS))] + ["failed"], dtype=object)
 _NAN3 = np.full(3, np.nan)
-_SIZES = np.array([1, 3, 4], np.int64)  # n_i by model code (cones.FPC, PCWF, SFCE)
-_CODE = {m: cones.MODEL_CODE[m.value] for m in ContactModel}
+_CODE = {m: cones.MODEL_CODE[m.value] for m in ContactModel}  # the one model-code table
+_SIZES = np.array([m.size for m in sorted(ContactModel, key=_CODE.__getitem__)], np.int64)
 
 
 @dataclass
