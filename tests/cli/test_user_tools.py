@@ -12,6 +12,7 @@ import pytest
 from gfobench.bench.store import storage
 from gfobench.bench.store.schema import RESULTS
 from gfobench.commands.cli import main
+from gfobench.commands.run_cmd import QUICK as QUICK_SIZES
 from gfobench.problems.contact import Contact
 from gfobench.problems.io import load_problem, save_problem, save_problems
 from gfobench.problems.problem import GraspProblem
@@ -74,7 +75,9 @@ def test_compare_prints_ratios_and_status_changes(two_runs, capsys):
     cmp = json.loads(capsys.readouterr().out)
     rows = {r["algorithm"]: r for r in cmp["rows"]}
     assert set(rows) == {"liu-li", "socp-clarabel"}
-    assert rows["liu-li"]["common"] == 2 * 3 and rows["liu-li"]["changes"] == []
+    # the two paper grasps, each repeated as often as --quick repeats
+    assert rows["liu-li"]["common"] == 2 * QUICK_SIZES["repeat"]
+    assert rows["liu-li"]["changes"] == []
     assert 0.1 < rows["liu-li"]["ratio"] < 10
     assert main(["compare", str(a), str(b)]) == 0
     assert "B / A" in capsys.readouterr().out
