@@ -37,10 +37,11 @@ LAYERS = [
 MAX_LINES = 350
 MAX_FUNCTION_LINES = 80
 #: over a limit today, each with its reason; the list only shrinks
-OVER = {"kernels/kkt.py:solve": "the Newton loop's Schur assembly and line search stay inline: "
-        "as inlined helpers (numba inline='always') they cost 2-3 % of the kernel, measured "
-        "against this form in one process; the cold parts are helpers (_reduced, _dual_start, "
-        "_next_stage, _balance, _outputs)"}
+OVER = {"kernels/kkt.py:solve": "the Newton loop's Schur assembly, direction, certificate "
+        "check and line search stay inline: as inlined helpers (numba inline='always', "
+        "bit-identical) they made the kernel 3-8 % slower, measured interleaved in one process "
+        "against this form; the cold parts are helpers (_reduced, _next_stage, _balance, "
+        "_outputs, kkt_dual.py)"}
 #: modules whose job is the public API itself: bench/public_calls.py times its calls
 PUBLIC_API_USERS = {"gfobench.bench.public_calls"}
 
