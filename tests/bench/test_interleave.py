@@ -15,7 +15,7 @@ import pytest
 
 from gfobench.bench import calibration
 from gfobench.bench import trajectory as traj_mod
-from gfobench.bench.calibration import allowed_cpus, pinned
+from gfobench.bench.calibration import allowed_cpus, pinned, released
 from gfobench.bench.config import AA_SUFFIX, base_algorithm, with_aa
 from gfobench.bench.grid import Case, grid_rounds, grid_tasks
 from gfobench.bench.settings import SETTINGS
@@ -275,6 +275,20 @@ def test_pinned_puts_this_process_and_its_children_on_one_cpu():
     calibration._WORKERS_CPU[0] = was
     busy = calibration._busy(before, 0.05)
     assert set(busy) <= set(before) and all(-1e-9 <= v <= 1 + 1e-9 for v in busy.values())
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_setaffinity") or len(allowed_cpus()) < 2,
+                    reason="needs CPU affinity and two CPUs")
+def test_released_gives_the_public_calls_every_cpu_inside_a_pinned_run():
+    before, was = allowed_cpus(), calibration._WORKERS_CPU[0]
+    with released():  # outside a pinned run: nothing changes
+        assert allowed_cpus() == before
+    with pinned(look_s=0.05) as cpu:
+        with released():
+            assert allowed_cpus() == before  # solve_batch(parallel=True) gets every core
+        assert allowed_cpus() == [cpu]  # ... and the run is pinned again after
+    assert allowed_cpus() == before
+    calibration._WORKERS_CPU[0] = was
 
 
 def test_a_distributed_chunk_times_each_problem_interleaved():

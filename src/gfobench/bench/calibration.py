@@ -76,6 +76,7 @@ def _median_us(f: Callable[[], None], repeat: int = REPEAT) -> float:
 
 #: the CPU the last ``pin_cpu`` put this process's workers on (recorded by ``probe``)
 _WORKERS_CPU: list[int | None] = [None]
+_UNPINNED: list[set[int] | None] = [None]  # inside ``pinned``: the CPUs it found
 
 
 def allowed_cpus() -> list[int]:
@@ -125,11 +126,29 @@ def pinned(look_s: float = 0.3) -> Iterator[int | None]:
     started inside keep the one CPU)."""
     before = allowed_cpus()
     cpu = pin_cpu(look_s)
+    _UNPINNED[0] = set(before)
     try:
         yield cpu
     finally:
+        _UNPINNED[0] = None
         if cpu is not None:
             os.sched_setaffinity(0, before)
+
+
+@contextmanager
+def released() -> Iterator[None]:
+    """Inside ``pinned``: this process on every CPU it had before, for the block (what is
+    timed in it uses several cores: ``solve_batch(parallel=True)`` among the public calls),
+    then back on the pinned one; elsewhere nothing changes."""
+    pinned_to, before = allowed_cpus(), _UNPINNED[0]
+    if before is None or not hasattr(os, "sched_setaffinity"):
+        yield
+        return
+    os.sched_setaffinity(0, before)
+    try:
+        yield
+    finally:
+        os.sched_setaffinity(0, pinned_to)
 
 
 def probe(elapsed_s: float = 0.0) -> dict:

@@ -14,7 +14,7 @@ from typing import Protocol
 from gfobench import algorithms
 from gfobench.algorithms.base import Solver
 from gfobench.algorithms.worker.process import start_server
-from gfobench.bench.calibration import Calibration, pinned
+from gfobench.bench.calibration import Calibration, pinned, released
 from gfobench.bench.config import ALL_SETS, RunConfig, base_algorithm, with_aa
 from gfobench.bench.convergence import collect_convergence
 from gfobench.bench.grid import (
@@ -210,7 +210,8 @@ def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,
             collect_liqin(out, config.rerun, algs, repeat=config.liqin_repeat)
         if "maxdet-kkt" in algs:
             progress.update("the public calls on the user's clock")
-            collect_public_calls(out, config.rerun, rounds=config.public_rounds)
+            with released():  # on every core: solve_batch(parallel=True) is one of them
+                collect_public_calls(out, config.rerun, rounds=config.public_rounds)
         calibration.take()
         progress.update("done")
         finished = True
