@@ -6,11 +6,11 @@ from __future__ import annotations
 import json
 import subprocess
 
-from gfobench.bench.orchestrate import fold_journals
 from gfobench.bench.store import storage
 from gfobench.bench.store.metadata import _git_commit
 from gfobench.bench.store.rundir import differences
 from gfobench.bench.store.schema import GRADIENT_PATH
+from gfobench.bench.store.storage import fold_journals
 from gfobench.commands.cli import main
 
 

@@ -23,7 +23,6 @@ import numpy as np
 import pandas as pd
 
 from gfobench.algorithms.worker.process import make_solver
-from gfobench.bench.orchestrate import fold_journals
 from gfobench.bench.store import storage
 from gfobench.bench.store.metadata import _git_commit as git_commit
 from gfobench.bench.store.metadata import (
@@ -131,7 +130,7 @@ def run_fuzz(config: FuzzConfig, *, command: str = "scripts/fuzz.py",
             update_last_run(out, finished=finished, elapsed_s=round(elapsed, 1),
                             rows=len(table), worker_restarts=pool.restarts,
                             alarm_stops=pool.stops)
-        fold_journals(out)
+        storage.fold_journals(out)
         df = ordered(table.frame(), config.algorithms)
         _write_outputs(out, config, df, command)
     return FuzzSummary(df, judged, elapsed, pool.restarts)

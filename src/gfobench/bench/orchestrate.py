@@ -133,24 +133,8 @@ def run(config: RunConfig, *, argv: Sequence[str] | None = None,
             summary, finished = _run(config, solvers, out, meta | {"key": key},
                                      progress or NoProgress())
         if finished:
-            fold_journals(out)
+            storage.fold_journals(out)
         return summary
-
-
-def fold_journals(out: Path) -> None:
-    """A finished run: every table's journal folded into its parquet file, then removed
-    (the parquet holds every row; a journal only matters while a run may be killed)."""
-    from gfobench.bench.store.schema import SCHEMAS
-
-    for name, schema in SCHEMAS.items():
-        journal = out / f".{name}.journal.jsonl"
-        if not journal.exists():
-            continue
-        table = storage.Table(out, schema, create=False)
-        table._dirty = True  # write the snapshot from the merged rows, then drop the log
-        table.close()
-        if len(storage.read_table(out, schema)) == len(table):
-            journal.unlink()
 
 
 def _run(config: RunConfig, solvers: dict[str, Solver], out: Path, meta: dict,

@@ -22,7 +22,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from gfobench.bench.store.schema import FUZZ, Schema
+from gfobench.bench.store.schema import FUZZ, SCHEMAS, Schema
 from gfobench.errors import GfobenchError, SchemaError
 
 
@@ -228,3 +228,17 @@ def _jsonable(row: dict) -> dict:
     # json writes inf/nan as Infinity/NaN and reads them back; keep that explicit here
     return {k: (float(v) if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in row.items()}
+
+
+def fold_journals(out: Path) -> None:
+    """A finished run: every table's journal folded into its parquet file, then removed
+    (the parquet holds every row; a journal only matters while a run may be killed)."""
+    for name, schema in SCHEMAS.items():
+        journal = Path(out) / f".{name}.journal.jsonl"
+        if not journal.exists():
+            continue
+        table = Table(out, schema, create=False)
+        table._dirty = True  # write the snapshot from the merged rows, then drop the log
+        table.close()
+        if len(read_table(out, schema)) == len(table):
+            journal.unlink()
