@@ -17,6 +17,8 @@ USER_SET = "user"  # the set of the problems read from --problems files
 #: ratio to itself the run's noise floor (bench/stats.py)
 AA_SUFFIX = " (A/A)"
 AA_REFERENCE = "htl"
+LIQIN_REPEAT = 21  # Li-Qin's table: interleaved calls per median (bench/liqin.py)
+PUBLIC_ROUNDS = 30  # the public calls' rounds (bench/public_calls.py)
 
 
 def base_algorithm(name: str) -> str:
@@ -58,8 +60,8 @@ class RunConfig:
     control_period_s: float = 0.070
     trajectory_cap_s: float = 8.0
     time_limit_cap: float | None = None  # caps every setting's time limit (--quick)
-    liqin_repeat: int = 21  # Li-Qin's table: interleaved calls per median (bench/liqin.py)
-    public_rounds: int = 30  # the public calls' rounds (bench/public_calls.py)
+    liqin_repeat: int = LIQIN_REPEAT
+    public_rounds: int = PUBLIC_ROUNDS
     quick: bool = False
     #: the user's problem files or directories of them (``--problems``): the set "user"
     problems: tuple[str, ...] = ()

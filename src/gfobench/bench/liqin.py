@@ -15,6 +15,7 @@ from gfobench import algorithms
 from gfobench.algorithms.base import Deadline
 from gfobench.algorithms.drivers.bhm_flow import full_projection, liqin_projection
 from gfobench.algorithms.drivers.bhm_structure import balance_matrix, balance_rows, liqin_offline
+from gfobench.bench.config import LIQIN_REPEAT
 from gfobench.bench.stats import rotation
 from gfobench.bench.store.storage import write_json
 from gfobench.problems.contact import Contact, ContactModel
@@ -25,7 +26,7 @@ from gfobench.problems.surfaces import Sphere
 LIQIN = "liqin.json"
 FINGERS = (3, 4, 6, 8, 10)
 MODELS = ("PCWF", "SFCE")
-REPEAT = 21
+REPEAT = LIQIN_REPEAT
 #: the paper's reference [39]: two soft fingers rolling, Li-Qin's projection 3 s -> 0.08 s
 REF39_MODEL, REF39_FINGERS = "SFCE", 2
 REF39 = {"model": REF39_MODEL, "fingers": REF39_FINGERS, "full_s": 3.0, "liqin_s": 0.08}

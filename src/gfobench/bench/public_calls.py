@@ -37,6 +37,7 @@ from threadpoolctl import threadpool_limits
 import gfobench
 from gfobench import GraspController, solve_batch
 from gfobench.algorithms import get
+from gfobench.bench.config import PUBLIC_ROUNDS
 from gfobench.bench.store.storage import write_json
 from gfobench.kernels import kkt, units
 from gfobench.kernels.claims import CHECK_SIZE
@@ -176,7 +177,7 @@ def batch(rounds: int, rng) -> dict:
 PUBLIC_CALLS = "public_calls.json"
 
 
-def measure(rounds: int = 30) -> dict:
+def measure(rounds: int = PUBLIC_ROUNDS) -> dict:
     """Every table of the module docstring, single-threaded BLAS, ``rounds`` rounds for
     the solves (a sixth of them for the steps and the batch)."""
     rng = np.random.default_rng(0)
@@ -192,7 +193,7 @@ def measure(rounds: int = 30) -> dict:
     return {"rounds": rounds, "tol": TOL, "tables": res}
 
 
-def collect(out: Path, rerun: bool, rounds: int = 30) -> None:
+def collect(out: Path, rerun: bool, rounds: int = PUBLIC_ROUNDS) -> None:
     """``measure`` into ``OUT/public_calls.json`` unless it is there already."""
     path = Path(out) / PUBLIC_CALLS
     if path.exists() and not rerun:
