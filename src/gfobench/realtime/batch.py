@@ -114,7 +114,9 @@ def stack(problems: list[GraspProblem]) -> Stacked:
     TAU.sort(axis=1)  # row b: its SFCE contacts' x_tau indices first, in contact order
     E0 = np.zeros((B, int(OFF[:, -1].max())))
     normal = OFF[:, :-1] + np.where(MODEL == cones.FPC, 0, 2)
-    E0[rows, normal[rows, cols]] = 1.0  # default: 1 on every normal force
+    # GraspProblem.weights' rule (1 on every normal force) on the padded arrays at once:
+    # p.weights of 1,000 fresh problems costs 13 ms, the whole batch's solve about 25 ms
+    E0[rows, normal[rows, cols]] = 1.0
     for b, p in enumerate(problems):
         if p.e0 is not None:
             E0[b] = 0.0
