@@ -37,11 +37,7 @@ LAYERS = [
 MAX_LINES = 350
 MAX_FUNCTION_LINES = 80
 #: over a limit today, each with its reason; the list only shrinks
-OVER = {"kernels/kkt.py:solve": "the Newton loop's Schur assembly, direction, certificate "
-        "check and line search stay inline: as inlined helpers (numba inline='always', "
-        "bit-identical) they made the kernel 3-8 % slower, measured interleaved in one process "
-        "against this form; the cold parts are helpers (_reduced, _next_stage, _balance, "
-        "_outputs, kkt_dual.py)"}
+OVER: dict[str, str] = {}
 #: modules whose job is the public API itself: bench/public_calls.py times its calls
 PUBLIC_API_USERS = {"gfobench.bench.public_calls"}
 

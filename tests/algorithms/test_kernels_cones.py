@@ -201,9 +201,13 @@ def test_x_of_z_inverts_the_gradient_of_log_det(contact, margin):
                                    abs=1e-14 / margin)
         np.testing.assert_allclose(-g, z, rtol=1e-7, atol=1e-9 * np.abs(z).max())
         assert z @ x == pytest.approx(s)
-        x2, Hi, Hi_x = np.empty(s), np.empty((s, s)), np.empty((s, s))
-        assert cones.x_of_z_hess_inv(m, mu, c, z, x2, Hi) == ld
-        np.testing.assert_array_equal(x2, x)
+        # the contact at offset 2 of longer vectors, its block the second of a stack
+        zz, x2 = np.r_[9.0, -9.0, z], np.full(s + 2, 7.0)
+        H, Hi_x = np.zeros((2, 4, 4)), np.empty((s, s))
+        assert cones.x_of_z_hess_inv(m, mu, c, zz, x2, 2, H, 1) == ld
+        np.testing.assert_array_equal(x2[2:], x)
+        assert x2[0] == x2[1] == 7.0 and not H[0].any()
+        Hi = H[1, :s, :s]
         assert cones.neg_logdet_hess_inv(m, mu, c, x, Hi_x)
         tol = 1e-9 if margin > 1e-4 else 1e-3  # from x: cancellation in a^2 - |w|^2
         np.testing.assert_allclose(Hi, Hi_x, rtol=tol, atol=tol * np.abs(Hi).max())

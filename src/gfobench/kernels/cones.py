@@ -92,8 +92,9 @@ def neg_logdet_derivs(model, mu, c, x, g, H):
 
 
 @njit(cache=True, inline="always")
-def _hess_inv(model, mu, c, a, w0, w1, w2, hg, Hinv):
-    """Hinv = H^-1 from the arrow (a, w) and gamma / 2 = (a^2 - |w|^2) / 2.
+def _hess_inv(model, mu, c, a, w0, w1, w2, hg, H, i):
+    """H[i] = H^-1 from the arrow (a, w) and gamma / 2 = (a^2 - |w|^2) / 2 (H: a stack of
+    4 x 4 blocks, written by index: no view of it).
 
     In u = (a, w): H = (s-2)/a^2 e_a e_a^T + H_soc with H_soc^-1 = u u^T - (gamma/2) J,
     J = diag(1, -1, ...); Sherman-Morrison adds the first term; then u = T x (diagonal)."""
@@ -104,17 +105,17 @@ def _hess_inv(model, mu, c, a, w0, w1, w2, hg, Hinv):
     beta = (s - 2) / (a * a)
     p0 = 0.5 * (a * a + w0 * w0 + w1 * w1 + w2 * w2)  # H_soc^-1 e_a = (p0, a w)
     den = 1.0 + beta * p0
-    Hinv[2, 2] = (p0 - beta * p0 * p0 / den) / (mu * mu)
+    H[i, 2, 2] = (p0 - beta * p0 * p0 / den) / (mu * mu)
     for j in range(s - 1):
         v = (a * w[j] - beta * p0 * a * w[j] / den) / (mu * fac[j])
-        Hinv[2, idx[j]] = v
-        Hinv[idx[j], 2] = v
+        H[i, 2, idx[j]] = v
+        H[i, idx[j], 2] = v
         for l in range(j, s - 1):
             v = w[j] * w[l] - beta * a * a * w[j] * w[l] / den
             if j == l:
                 v += hg
-            Hinv[idx[j], idx[l]] = v / (fac[j] * fac[l])
-            Hinv[idx[l], idx[j]] = v / (fac[j] * fac[l])
+            H[i, idx[j], idx[l]] = v / (fac[j] * fac[l])
+            H[i, idx[l], idx[j]] = v / (fac[j] * fac[l])
 
 
 @njit(cache=True)
@@ -130,7 +131,8 @@ def neg_logdet_hess_inv(model, mu, c, x, Hinv):
     nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
     if not a > nw:
         return False
-    _hess_inv(model, mu, c, a, w0, w1, w2, 0.5 * (a - nw) * (a + nw), Hinv)
+    _hess_inv(model, mu, c, a, w0, w1, w2, 0.5 * (a - nw) * (a + nw),
+              Hinv.reshape((1, Hinv.shape[0], Hinv.shape[1])), 0)
     return True
 
 
@@ -228,38 +230,47 @@ def max_step(model, mu, c, x, dx):
 
 
 @njit(cache=True, inline="always")
-def dual_arrow(model, mu, c, y):
-    """(a, w0, w1, w2) of the dual cone's arrow: y in K* iff a >= |w|, a = y_n,
-    w = mu (y_t1, y_t2[, y_tau / c])."""
+def dual_arrow(model, mu, c, y, o):
+    """(a, w0, w1, w2) of the dual cone's arrow of the contact whose entries start at y[o]:
+    y_i in K* iff a >= |w|, a = y_n, w = mu (y_t1, y_t2[, y_tau / c])."""
     if model == FPC:
-        return y[0], 0.0, 0.0, 0.0
-    w2 = mu * y[3] / c if model == SFCE else 0.0
-    return y[2], mu * y[0], mu * y[1], w2
+        return y[o], 0.0, 0.0, 0.0
+    w2 = mu * y[o + 3] / c if model == SFCE else 0.0
+    return y[o + 2], mu * y[o], mu * y[o + 1], w2
 
 
 @njit(cache=True, inline="always")
 def dual_max_step(model, mu, c, y, dy):
     """The largest t with y + t dy in the closed dual cone, for y in its interior."""
-    a, w0, w1, w2 = dual_arrow(model, mu, c, y)
-    da, d0, d1, d2 = dual_arrow(model, mu, c, dy)
+    return dual_max_step_at(model, mu, c, y, dy, 0)
+
+
+@njit(cache=True, inline="always")
+def dual_max_step_at(model, mu, c, y, dy, o):
+    """dual_max_step of the contact whose entries start at y[o], dy[o] (no views: a loop
+    over contacts, kkt.solve's line search, measured a few per cent faster)."""
+    a, w0, w1, w2 = dual_arrow(model, mu, c, y, o)
+    da, d0, d1, d2 = dual_arrow(model, mu, c, dy, o)
     if model == FPC:
         return -a / da if da < 0.0 else math.inf
     return _arrow_step(a, w0, w1, w2, da, d0, d1, d2)
 
 
 @njit(cache=True, inline="always")
-def x_of_z_hess_inv(model, mu, c, z, x, Hinv):
-    """x_of_z, and the inverse Hessian of -log det Q_i at x_i into Hinv[:n_i, :n_i]
-    (from z, which stays accurate where x_i is numerically on the boundary)."""
+def x_of_z_hess_inv(model, mu, c, z, x, o, H, i):
+    """x_of_z for the contact whose entries start at z[o], x[o], and the inverse Hessian of
+    -log det Q_i at x_i into H[i, :n_i, :n_i] (from z, which stays accurate where x_i is
+    numerically on the boundary; skipped for an H of size 0).  By index, no views: this
+    runs per contact in every line search step of kkt.solve (kkt_dual.center)."""
     if model == FPC:
-        if not z[0] > 0.0:
+        if not z[o] > 0.0:
             return -math.inf
-        x[0] = 1.0 / z[0]
-        if Hinv.shape[0] > 0:
-            Hinv[0, 0] = x[0] * x[0]
-        return -math.log(z[0])
+        x[o] = 1.0 / z[o]
+        if H.shape[1] > 0:
+            H[i, 0, 0] = x[o] * x[o]
+        return -math.log(z[o])
     s = size(model)
-    zh, r0, r1, r2 = dual_arrow(model, 1.0, c, z)  # zeta = (z_t1, z_t2[, z_tau / c])
+    zh, r0, r1, r2 = dual_arrow(model, 1.0, c, z, o)  # zeta = (z_t1, z_t2[, z_tau / c])
     zh /= mu
     rho = math.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
     if not zh > rho:
@@ -268,13 +279,13 @@ def x_of_z_hess_inv(model, mu, c, z, x, Hinv):
     m2 = (s - 1) * (s - 1) - 1
     a = ((s - 1) * zh + math.sqrt(zh * zh + m2 * rho * rho)) / ((zh - rho) * (zh + rho))
     D = 2.0 * a * a / (1.0 + math.sqrt(1.0 + rho * rho * a * a))
-    x[0] = -0.5 * D * r0
-    x[1] = -0.5 * D * r1
-    x[2] = a / mu
+    x[o] = -0.5 * D * r0
+    x[o + 1] = -0.5 * D * r1
+    x[o + 2] = a / mu
     if model == SFCE:
-        x[3] = -0.5 * D * r2 / c
-    if Hinv.shape[0] > 0:
-        _hess_inv(model, mu, c, a, -0.5 * D * r0, -0.5 * D * r1, -0.5 * D * r2, 0.5 * D, Hinv)
+        x[o + 3] = -0.5 * D * r2 / c
+    if H.shape[1] > 0:
+        _hess_inv(model, mu, c, a, -0.5 * D * r0, -0.5 * D * r1, -0.5 * D * r2, 0.5 * D, H, i)
     return (s - 2) * math.log(a) + math.log(D)
 
 
@@ -283,19 +294,26 @@ def x_of_z(model, mu, c, z, x):
     """The x_i with grad log det Q_i(x_i) = z_i (the minimizer of z.x - log det Q_i) into
     x[:n_i], for z_i in the open dual cone; returns log det Q_i(x_i), -inf (x untouched)
     when z_i is not in it.  z.x = n_i there (log det is homogeneous of degree n_i)."""
-    return x_of_z_hess_inv(model, mu, c, z, x, np.empty((0, 0)))
+    return x_of_z_hess_inv(model, mu, c, z, x, 0, np.empty((0, 0, 0)), 0)
 
 
 @njit(cache=True, inline="always")
 def dual_slack(model, mu, c, y):
     """y_n - ||y_t||_*: >= 0 iff y_i is in the dual cone K_i* (PCWF: mu |y_t| <= y_n;
     SFCE: sqrt(mu^2 |y_t|^2 + mu_t^2 y_tau^2) <= y_n with mu_t = mu / c; FPC: y_n >= 0)."""
+    return dual_slack_at(model, mu, c, y, 0)
+
+
+@njit(cache=True, inline="always")
+def dual_slack_at(model, mu, c, y, o):
+    """dual_slack of the contact whose entries start at y[o]: no view of y (a loop over
+    the contacts of an n-vector, farkas.violation, runs twice as fast without them)."""
     if model == FPC:
-        return y[0]
-    r2 = y[0] * y[0] + y[1] * y[1]
+        return y[o]
+    r2 = y[o] * y[o] + y[o + 1] * y[o + 1]
     if model == SFCE:
-        r2 += (y[3] / c) ** 2
-    return y[2] - mu * math.sqrt(r2)
+        r2 += (y[o + 3] / c) ** 2
+    return y[o + 2] - mu * math.sqrt(r2)
 
 
 @njit(cache=True, inline="always")

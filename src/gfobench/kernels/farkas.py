@@ -40,19 +40,21 @@ def violation(A, beta, model, mu, c, off, w, y, a, enough):
     worst = -math.inf
     for i in range(model.shape[0]):
         o, o1 = off[i], off[i + 1]
-        y[o:o1] = 0.0
-        for j in range(r):  # row by row: the sums of A^T w in the same order as ever
-            for q in range(o, o1):
-                y[q] += A[j, q] * w[j]
-        slack = cones.dual_slack(model[i], mu[i], c[i], y[o:o1])
+        for q in range(o, o1):  # the sums of A^T w in the same order as ever (j = 0, 1, ...)
+            s = 0.0
+            for j in range(r):
+                s += A[j, q] * w[j]
+            y[q] = s
+        slack = cones.dual_slack_at(model[i], mu[i], c[i], y, o)
         if slack >= 0.0:  # -slack / scale <= 0 <= tol: left out (the maximum is > 0 or
             continue  # every contact passes, and either way the answer is the same)
-        a[o:o1] = 0.0
-        for j in range(r):
-            for q in range(o, o1):
-                a[q] += abs(A[j, q] * w[j])
+        for q in range(o, o1):
+            s = 0.0
+            for j in range(r):
+                s += abs(A[j, q] * w[j])
+            a[q] = s
         an = a[o] if model[i] == cones.FPC else a[o + 2]
-        scale = 2.0 * an - cones.dual_slack(model[i], mu[i], c[i], a[o:o1])
+        scale = 2.0 * an - cones.dual_slack_at(model[i], mu[i], c[i], a, o)
         if scale > 0.0:
             worst = max(worst, -slack / scale)
             if worst > enough:

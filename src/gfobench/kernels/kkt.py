@@ -32,10 +32,17 @@ import math
 import numpy as np
 from numba import njit
 
-from gfobench.kernels import cones, dual_start, farkas
+from gfobench.kernels import cones, farkas
 from gfobench.kernels.clock import monotonic
 from gfobench.kernels.dense import chol_reg, chol_solve, range_basis
-from gfobench.kernels.kkt_dual import AUX_TRIGGER, center, dual_value, unit_violation, warm_nu
+from gfobench.kernels.kkt_dual import (
+    AUX_TRIGGER,
+    center,
+    dual_start_nu,
+    dual_value,
+    unit_violation,
+    warm_nu,
+)
 
 ALPHA, BETA = 0.01, 0.5  # backtracking (Boyd & Vandenberghe, Alg. 9.2)
 RANK_RTOL = 1e-10  # pivoted-QR diagonal below this (relative) means a dependent row of G
@@ -140,24 +147,62 @@ def _balance(model, mu, c, off, A, beta, Z, dn, nu, x, xt, rpn, nb, xn):
 
 
 @njit(cache=True, inline="always")
-def _dual_start(model, mu, c, off, A, eb, ew, nu, z, x, g, Hb, tau):
-    """x(nu) for the first weights tau e0: from nu as given, else (nu not dual feasible)
-    the dual phase I of dual_start.find; a ray there replaces e0 by normal weights.
-    Returns (log det Q, unbounded): -inf when no dual-feasible start exists."""
-    ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
-    unbounded = False
-    if ld == -math.inf:
-        found = dual_start.find(A, eb, model, mu, c, off, nu, g)
-        if found == dual_start.FOUND:
-            for j in range(nu.shape[0]):
-                nu[j] *= tau  # tau e0 + A^T (tau nu) = tau z
-        elif found == dual_start.RAY:  # a ray: is the feasible set empty? (any weights)
-            unbounded = True
-            dual_start.normal_weights(model, off, eb)
-            ew[:] = tau * eb
-            nu[:] = 0.0
-        ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
-    return ld, unbounded
+def _schur(off, Hb, At, x, beta, Z, S, rp):
+    """Z = H^-1 A^T blockwise, S = A Z (its lower triangle: all that chol reads),
+    rp = A x - beta (the dual gradient); returns (|rp|, |x|^2)."""
+    n, r = Z.shape
+    S[:, :] = 0.0
+    for j in range(r):
+        rp[j] = -beta[j]
+    for i in range(off.shape[0] - 1):
+        o, o1 = off[i], off[i + 1]
+        for q in range(o, o1):
+            Z[q, :] = 0.0
+            for l in range(o, o1):
+                h = Hb[i, q - o, l - o]
+                for j in range(r):
+                    Z[q, j] += h * At[l, j]
+    for q in range(n):
+        for j in range(r):
+            rp[j] += At[q, j] * x[q]
+            for l in range(j + 1):
+                S[j, l] += At[q, j] * Z[q, l]
+    rpn, xn = 0.0, 0.0
+    for j in range(r):
+        rpn += rp[j] * rp[j]
+    for q in range(n):
+        xn += x[q] * x[q]
+    return math.sqrt(rpn), xn
+
+
+@njit(cache=True, inline="always")
+def _direction(S, S0, rp, dn, lam2):
+    """The Newton step dn = S^-1 rp (S regularized where x(nu) degenerates) and
+    lambda^2 = rp.dn; returns (reg, lambda^2): reg < 0 (lambda^2 as given) or lambda^2 not
+    >= 0 when S is not positive definite."""
+    r = rp.shape[0]
+    reg = chol_reg(S, S0, r, 1e-6)
+    if reg < 0.0:
+        return reg, lam2
+    chol_solve(S, r, rp, dn)
+    lam2 = 0.0
+    for j in range(r):
+        lam2 += rp[j] * dn[j]
+    return reg, lam2
+
+
+@njit(cache=True, inline="always")
+def _max_step(model, mu, c, off, A, dn, z, dz):
+    """The largest t with z + t dz (dz = A^T dn) in the closed dual cones (inf: none)."""
+    r, n = A.shape
+    tmax = math.inf
+    dz[:] = 0.0
+    for j in range(r):
+        for q in range(n):
+            dz[q] += A[j, q] * dn[j]
+    for i in range(model.shape[0]):
+        tmax = min(tmax, cones.dual_max_step_at(model[i], mu[i], c[i], z, dz, off[i]))
+    return tmax
 
 
 @njit(cache=True)
@@ -175,22 +220,16 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
     U = np.empty((6, 6))
     A, beta, nb, nperp = _reduced(G, b, U, w_out)
     r = A.shape[0]
-    info[I_RANK] = r
+    info[I_RANK], info[I_ITER], info[I_EVALS], info[I_SEARCH] = r, 0, 0, 0
     nu_out[:] = 0.0
-    info[I_ITER] = 0
-    info[I_EVALS] = 0
-    info[I_SEARCH] = 0
     if nperp > (1e2 * CERT_RTOL) ** 2 * nb:
         info[I_STATUS] = INFEASIBLE_RANGE
         return
     w_out[:] = 0.0
-    # work arrays, once per call
+    # work arrays, once per call; H_i^-1 at x in Hb, at the trial x in Ht
     z, dz, g, y, a = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-    xt, zt = np.zeros(n), np.zeros(n)
-    Hb, Ht = np.zeros((k, 4, 4)), np.zeros((k, 4, 4))  # H_i^-1 at x and at the trial x
-    Hs = np.zeros((4, 4))
-    Z = np.zeros((n, r))
-    At = A.T.copy()  # rows contiguous
+    xt, zt, Z = np.zeros(n), np.zeros(n), np.zeros((n, r))
+    Hb, Ht, Hs = np.zeros((k, 4, 4)), np.zeros((k, 4, 4)), np.zeros((4, 4))
     S, S0 = np.zeros((r, r)), np.zeros((r, r))
     rp, nu, dn, nt, col = np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(6)
     info[I_WARM] = 1.0 if warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb) else 0.0
@@ -199,65 +238,55 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         nu[:] = 0.0
     eb = e0.copy()  # the weights (the normal ones where phi is unbounded below)
     ew = tau * eb  # the weights of the current stage
-    ld, unbounded = _dual_start(model, mu, c, off, A, eb, ew, nu, z, x, g, Hb, tau)
+    ld, unbounded = dual_start_nu(model, mu, c, off, A, eb, ew, nu, z, x, g, Hb, tau)
     if ld == -math.inf:
         info[I_STATUS] = E0_OUTSIDE
         return
+    status, it, lam2, rpn, bounded = _newton(
+        model, mu, c, off, A, beta, nb, eb, ew, tau, ld, x, nu, z, Hb, tol, max_iter, X_rec,
+        t_end, info, (dz, y, a, xt, zt, Ht, Z, S, S0, rp, dn, nt, col))
+    if status in (MAX_ITER, STALLED, NOT_PD) and not bounded:  # last chance: the search
+        if unit_violation(A, beta, model, mu, c, off, nu, col, y, a) < math.inf:
+            info[I_SEARCH] += 1
+            if farkas.search(A, beta, model, mu, c, off, col[:r], CERT_RTOL):
+                status = INFEASIBLE_CONE
+    if unbounded and status == OPTIMAL:
+        status = UNBOUNDED
+    _outputs(U, r, col, nu, status, it, lam2, rpn, w_out, nu_out, info)
+
+
+@njit(cache=True, inline="always")
+def _newton(model, mu, c, off, A, beta, nb, eb, ew, tau, ld, x, nu, z, Hb, tol, max_iter,
+            X_rec, t_end, info, work):
+    """Newton on g from nu (x = x(nu), z, Hb there), weights tau eb (ew) up to eb, until
+    the primal KKT step balances x, a certificate (nu / |nu| or the Newton direction, in
+    col), the deadline or max_iter.  Returns (status, steps, lambda^2, |A x - beta|,
+    bounded: a decrement below BOUNDED was seen, so no certificate exists)."""
+    dz, y, a, xt, zt, Ht, Z, S, S0, rp, dn, nt, col = work
+    n = x.shape[0]
+    At = A.T.copy()  # rows contiguous
     gv = dual_value(beta, nu, n, ld)
-    status, it, lam2, rpn, searched = MAX_ITER, 0, math.inf, math.inf, False
-    bounded = False  # a decrement lambda < BOUNDED seen: no certificate can exist (doc)
+    status, it, lam2, rpn, searched, bounded = MAX_ITER, 0, math.inf, math.inf, False, False
     while True:
         if it < X_rec.shape[0]:
             X_rec[it, :] = x
         if it > 0 and not bounded:  # nu / |nu| before x(nu) degenerates; near a ray: search
             v = unit_violation(A, beta, model, mu, c, off, nu, col, y, a)
             if v <= CERT_RTOL:
-                status = INFEASIBLE_CONE
-                break
+                return INFEASIBLE_CONE, it, lam2, rpn, bounded
             if v < AUX_TRIGGER and not searched:
                 searched = True
                 info[I_SEARCH] += 1
-                if farkas.search(A, beta, model, mu, c, off, col[:r], CERT_RTOL):
-                    status = INFEASIBLE_CONE
-                    break
-        S[:, :] = 0.0  # Z = H^-1 A^T blockwise, S = A Z, rp = A x - beta (the dual gradient)
-        for j in range(r):
-            rp[j] = -beta[j]
-        for i in range(k):
-            o, o1 = off[i], off[i + 1]
-            for q in range(o, o1):
-                Z[q, :] = 0.0
-                for l in range(o, o1):
-                    h = Hb[i, q - o, l - o]
-                    for j in range(r):
-                        Z[q, j] += h * At[l, j]
-        for q in range(n):  # S's lower triangle: all that chol reads
-            for j in range(r):
-                rp[j] += At[q, j] * x[q]
-                for l in range(j + 1):
-                    S[j, l] += At[q, j] * Z[q, l]
-        rpn, xn = 0.0, 0.0
-        for j in range(r):
-            rpn += rp[j] * rp[j]
-        for q in range(n):
-            xn += x[q] * x[q]
-        rpn = math.sqrt(rpn)
-        reg = chol_reg(S, S0, r, 1e-6)  # regularized where x(nu) degenerates
-        if reg < 0.0:
-            status = NOT_PD
-            break
-        chol_solve(S, r, rp, dn)
-        lam2 = 0.0
-        for j in range(r):
-            lam2 += rp[j] * dn[j]
-        if not lam2 >= 0.0:
-            status = NOT_PD
-            break
+                if farkas.search(A, beta, model, mu, c, off, col[:A.shape[0]], CERT_RTOL):
+                    return INFEASIBLE_CONE, it, lam2, rpn, bounded
+        rpn, xn = _schur(off, Hb, At, x, beta, Z, S, rp)
+        reg, lam2 = _direction(S, S0, rp, dn, lam2)
+        if reg < 0.0 or not lam2 >= 0.0:
+            return NOT_PD, it, lam2, rpn, bounded
         bounded = bounded or (reg == 0.0 and lam2 < BOUNDED ** 2)
         if not bounded and unit_violation(A, beta, model, mu, c, off, dn, col, y,
                                           a) <= CERT_RTOL:
-            status = INFEASIBLE_CONE  # the Newton direction
-            break
+            return INFEASIBLE_CONE, it, lam2, rpn, bounded  # the Newton direction
         if tau < 1.0 and lam2 / 2.0 <= max(tol, STAGE_TOL):  # next stage: weights x 10
             tau, ld = _next_stage(model, mu, c, off, eb, ew, A, Z, S, nu, dn, nt, z, x, Hb,
                                   tau)
@@ -265,26 +294,19 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
             continue
         if lam2 / 2.0 <= tol:  # the primal KKT step balances x
             status, rpn = _balance(model, mu, c, off, A, beta, Z, dn, nu, x, xt, rpn, nb, xn)
-            break
+            return status, it, lam2, rpn, bounded
         if it == max_iter:
-            break
+            return MAX_ITER, it, lam2, rpn, bounded
         if t_end < math.inf and monotonic() > t_end:
-            status = TIME_LIMIT
-            break
-        tmax = math.inf  # line search on g, inside the open dual cones
-        dz[:] = 0.0
-        for j in range(r):
-            for q in range(n):
-                dz[q] += A[j, q] * dn[j]
-        for i in range(k):
-            o, o1 = off[i], off[i + 1]
-            tmax = min(tmax, cones.dual_max_step(model[i], mu[i], c[i], z[o:o1], dz[o:o1]))
-        # the full step (or 0.99 of the way to the boundary), then the damped step
-        # 1 / (1 + lambda), which self-concordance guarantees (B & V 9.6.4), then halving
+            return TIME_LIMIT, it, lam2, rpn, bounded
+        # line search on g inside the open dual cones: the full step (or 0.99 of the way
+        # to the boundary), then the damped step 1 / (1 + lambda), which self-concordance
+        # guarantees (B & V 9.6.4), then halving
+        tmax = _max_step(model, mu, c, off, A, dn, z, dz)
         t = 1.0 if tmax > 1.0 else 0.99 * tmax
         damped = 1.0 / (1.0 + math.sqrt(lam2))
         while t >= T_MIN:
-            for j in range(r):
+            for j in range(A.shape[0]):
                 nt[j] = nu[j] + t * dn[j]
             lt = center(model, mu, c, off, ew, A, nt, zt, xt, Ht)
             info[I_EVALS] += 1
@@ -294,22 +316,13 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
                     break
             t = min(BETA * t, damped) if t > damped else BETA * t
         if t < T_MIN:
-            status = STALLED
-            break
+            return STALLED, it, lam2, rpn, bounded
         nu[:] = nt
         x[:] = xt
         z[:] = zt
         Hb[:] = Ht
         gv = gt
         it += 1
-    if status in (MAX_ITER, STALLED, NOT_PD) and not bounded:  # last chance: the search
-        if unit_violation(A, beta, model, mu, c, off, nu, col, y, a) < math.inf:
-            info[I_SEARCH] += 1
-            if farkas.search(A, beta, model, mu, c, off, col[:r], CERT_RTOL):
-                status = INFEASIBLE_CONE
-    if unbounded and status == OPTIMAL:
-        status = UNBOUNDED
-    _outputs(U, r, col, nu, status, it, lam2, rpn, w_out, nu_out, info)
 
 
 @njit(cache=True, inline="always")

@@ -1,6 +1,7 @@
 """The dual function of kkt.solve's Newton: x(nu), the minimizer of the Lagrangian in closed
 form per contact, with g(nu) = -nu^T beta + n - log det Q(x(nu)); the warm start's nu from
-a given x; and how far a direction of nu is from an infeasibility certificate."""
+a given x; the first dual-feasible nu (dual phase I where e0 is outside the dual cones);
+and how far a direction of nu is from an infeasibility certificate."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import math
 import numpy as np
 from numba import njit
 
-from gfobench.kernels import cones, farkas
+from gfobench.kernels import cones, dual_start, farkas
 from gfobench.kernels.dense import chol, chol_solve
 
 AUX_TRIGGER = 1e-4  # nu / |nu| this close to a certificate: run farkas.search once
@@ -26,8 +27,7 @@ def center(model, mu, c, off, e0, A, nu, z, x, Hb):
             z[q] += A[j, q] * nu[j]
     ld = 0.0
     for i in range(model.shape[0]):
-        o, o1 = off[i], off[i + 1]
-        li = cones.x_of_z_hess_inv(model[i], mu[i], c[i], z[o:o1], x[o:o1], Hb[i])
+        li = cones.x_of_z_hess_inv(model[i], mu[i], c[i], z, x, off[i], Hb, i)
         if li == -math.inf:
             return -math.inf
         ld += li
@@ -82,3 +82,24 @@ def warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb):
         return False
     chol_solve(M, r, nu, nu)
     return center(model, mu, c, off, e0, A, nu, z, g, Hb) > -math.inf
+
+
+@njit(cache=True, inline="always")
+def dual_start_nu(model, mu, c, off, A, eb, ew, nu, z, x, g, Hb, tau):
+    """x(nu) for the first weights tau e0: from nu as given, else (nu not dual feasible)
+    the dual phase I of dual_start.find; a ray there replaces e0 by normal weights.
+    Returns (log det Q, unbounded): -inf when no dual-feasible start exists."""
+    ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
+    unbounded = False
+    if ld == -math.inf:
+        found = dual_start.find(A, eb, model, mu, c, off, nu, g)
+        if found == dual_start.FOUND:
+            for j in range(nu.shape[0]):
+                nu[j] *= tau  # tau e0 + A^T (tau nu) = tau z
+        elif found == dual_start.RAY:  # a ray: is the feasible set empty? (any weights)
+            unbounded = True
+            dual_start.normal_weights(model, off, eb)
+            ew[:] = tau * eb
+            nu[:] = 0.0
+        ld = center(model, mu, c, off, ew, A, nu, z, x, Hb)
+    return ld, unbounded
