@@ -35,7 +35,6 @@ from gfobench.kernels.claims import (  # noqa: F401  (the one table of tolerance
     GAP_RTOL,
     JUDGE_BALANCE_TOL,
     JUDGE_REFERENCE_BALANCE_TOL,
-    JUDGE_ROUNDOFF,
     RANK_RTOL,
     ROUNDOFF,
     STRICT_RTOL,

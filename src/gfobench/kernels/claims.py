@@ -16,10 +16,11 @@ from gfobench.kernels import cones, dense
 # -- the harness's tolerances: the one table (algorithms.claims re-exports and explains them;
 #    reliability/verify.py and reliability/judge.py read theirs from there) --
 BALANCE_RTOL = 1e-7  # the harness refuses a claim whose relative balance exceeds this
-ROUNDOFF = 8 * 2.0**-52 / math.sqrt(6.0)  # round-off of G x at 8 ulp of ||G||_2 ||x||
-#: weight of ||G||_F ||x|| in the balance's scale: r <= BALANCE_RTOL ||f_o|| + ROUNDOFF
-#: ||G||_F ||x||, so forces far larger than the wrench are held to the round-off of G x
-FLOOR_W = ROUNDOFF / BALANCE_RTOL
+ROUNDOFF = 8 * 2.0**-52  # the round-off of G x every judge allows: 8 ulp of ||G||_2 ||x||
+#: weight of ||G||_F ||x|| in the harness's balance scale: r <= BALANCE_RTOL ||f_o|| +
+#: ROUNDOFF / sqrt(6) ||G||_F ||x|| (||G||_F <= sqrt(6) ||G||_2: the same 8 ulp, on the
+#: norm the kernel sums), so forces far larger than the wrench are held to that round-off
+FLOOR_W = ROUNDOFF / math.sqrt(6.0) / BALANCE_RTOL
 CONE_RTOL = 1e-7  # boundary solvers: lambda_min(Q(x)) >= -CONE_RTOL max |diag Q(x)|
 STRICT_RTOL = 1e-12  # strict claims: lambda_min(Q(x)) > STRICT_RTOL max |diag Q(x)|
 GAP_RTOL = 1e-6  # max-det claims: the gap bound <= GAP_RTOL max(1, |phi|) + tol
@@ -31,7 +32,6 @@ VERIFY_GAP_TOL = 10.0  # verify: phi - phi* <= VERIFY_GAP_TOL tol + VERIFY_GAP_R
 VERIFY_GAP_RTOL = 1e-8
 JUDGE_BALANCE_TOL = 1e-6  # the fuzz judge: ||G x - f_o|| against it times ||f_o|| (or ||G|| ||x||)
 JUDGE_REFERENCE_BALANCE_TOL = 1e-9  # the fuzz judge: the reference's own x (else re-balanced)
-JUDGE_ROUNDOFF = 8 * 2.0**-52  # the fuzz judge's round-off floor (8 eps), times ||G||_2 ||x||
 
 CERT_RTOL = 1e-9  # a certificate w: dual-cone slack >= -CERT_RTOL times its scale
 CERT_ROUND = 64 * 2.0**-52  # ... and the rounding of G^T w (relative to max |G_q| |w|)

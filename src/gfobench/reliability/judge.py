@@ -5,7 +5,7 @@ The checks (``GraspProblem`` x, wrench f_o, grasp map G):
 
 - balance: r = ||G x - f_o|| against JUDGE_BALANCE_TOL ||f_o|| (relative to the wrench); when
   f_o = 0, against JUDGE_BALANCE_TOL ||G|| ||x|| (scaled by the forces).  A round-off floor
-  JUDGE_ROUNDOFF ||G|| ||x|| (8 ulp) is always allowed: the residual of x ~ 1 N internal forces
+  ROUNDOFF ||G|| ||x|| (8 ulp) is always allowed: the residual of x ~ 1 N internal forces
   for a 1e-9 N wrench cannot be computed more accurately (the null-space methods measure
   at ~1 ulp there, the conic solvers at 14 to 1000); rows that pass only thanks to the
   floor have ``balance_floor`` set.
@@ -44,7 +44,7 @@ from gfobench.algorithms.claims import (  # the thresholds: kernels/claims.py's 
     GAP_RTOL,
     JUDGE_BALANCE_TOL,
     JUDGE_REFERENCE_BALANCE_TOL,
-    JUDGE_ROUNDOFF,
+    ROUNDOFF,
     STRICT_RTOL,
 )
 from gfobench.algorithms.drivers.newton import maxdet_newton
@@ -76,11 +76,11 @@ class ReferenceInfo:
 
 def balance_residual(problem: GraspProblem, x: np.ndarray) -> tuple[float, float, float]:
     """(||G x - f_o||, its scale: ||f_o||, or ||G|| ||x|| when f_o = 0, the round-off
-    floor JUDGE_ROUNDOFF ||G|| ||x||)."""
+    floor ROUNDOFF ||G|| ||x||)."""
     r = float(np.linalg.norm(problem.G @ x - problem.wrench))
     gx = float(np.linalg.norm(problem.G, 2)) * float(np.linalg.norm(x))
     f_norm = float(np.linalg.norm(problem.wrench))
-    return r, (f_norm if f_norm > 0 else gx), JUDGE_ROUNDOFF * gx
+    return r, (f_norm if f_norm > 0 else gx), ROUNDOFF * gx
 
 
 def checked_reference(problem: GraspProblem, ref: Reference) -> tuple[Reference | None, str]:
