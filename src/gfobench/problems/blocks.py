@@ -12,10 +12,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from gfobench.kernels import rank
+from gfobench.kernels import cones, rank
+from gfobench.problems.contact import ContactModel
 from gfobench.problems.grasp import BlockLMI
 
-CODE = {1: 0, 3: 1, 4: 2}  # block size -> model code (FPC, PCWF, SFCE)
+#: block size -> model code, from the one table (kernels.cones.MODEL_CODE)
+CODE = {m.size: cones.MODEL_CODE[m.value] for m in ContactModel}
 
 
 def f64(a: np.ndarray) -> np.ndarray:

@@ -12,6 +12,9 @@ import numpy as np
 from gfobench.kernels import cones
 
 if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from gfobench.problems.contact import Contact
     from gfobench.problems.problem import GraspProblem
 
 
@@ -45,6 +48,12 @@ def _flatten(model_key: tuple) -> Flat:
 def flatten(problem: GraspProblem) -> Flat:
     """The kernel arrays of the problem's contact models (shared by equal model lists)."""
     return _flatten(problem.model_key)
+
+
+def of_contacts(contacts: Sequence[Contact]) -> Flat:
+    """The arrays of a contact list: ``flatten`` of any problem with these contacts."""
+    return _flatten((tuple(c.model for c in contacts), tuple(float(c.mu) for c in contacts),
+                     tuple(c.mu_torsion for c in contacts)))
 
 
 def of_models(models: tuple) -> Flat:

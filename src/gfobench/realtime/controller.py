@@ -29,11 +29,11 @@ from gfobench.kernels import grasp as kgrasp
 from gfobench.kernels import kkt
 from gfobench.kernels.control import BAD_WRENCH, control_step
 from gfobench.problems.contact import Contact, ContactModel, numeric_array, parse_model
+from gfobench.problems.flat import of_contacts
 from gfobench.problems.problem import GraspProblem, _numbers
 
 _F64 = np.dtype(np.float64)  # (builtin dtypes are singletons: ``a.dtype is _F64``)
 _I_STATUS, _I_ITER, _I_PHI, _I_VERDICT = kkt.I_STATUS, kkt.I_ITER, kclaims.I_PHI, kclaims.I_VERDICT
-_CODE = {ContactModel.FPC: 0, ContactModel.PCWF: 1, ContactModel.SFCE: 2}
 _FIELD = {kgrasp.BAD_POSITION: "position (finite, |value| <= 1e9 m)",
           kgrasp.BAD_NORMAL: "normal (finite, nonzero)",
           kgrasp.BAD_TANGENT: "tangent (finite, not along the normal)"}
@@ -120,9 +120,9 @@ class GraspController:
         self._default_tol, self._default_iter, self.time_limit = solve_limits(
             tol, max_iter, time_limit, self.solver.default_tol, self.solver.default_max_iter)
         self.tol, self.max_iter = tol, max_iter
-        self._model = np.array([_CODE[m] for m in self.models], dtype=np.int64)
-        self._off = np.zeros(k + 1, dtype=np.int64)
-        self._off[1:] = np.cumsum([m.size for m in self.models])
+        fl = of_contacts(self._template)  # the one contact encoding (problems/flat.py)
+        self._model, self._off, self._mu, self._c, self._tau = (fl.model, fl.off, fl.mu, fl.c,
+                                                                fl.tau)
         self._no_tangents = np.full((k, 3), np.nan)
         self._shape = (k, 3)
         self.normal_index = self._off[:-1] + np.array([m.normal_slot for m in self.models])
@@ -130,10 +130,6 @@ class GraspController:
         self._like: GraspProblem | None = None  # the generic path's template problem
         # the compiled path (maxdet-kkt): every array of a step allocated once, here
         self.fast = isinstance(self.solver, MaxDetKKT) and not self.solver.options["record"]
-        self._mu = np.array([c.mu for c in self._template])
-        self._c = np.array([c.mu / c.mu_torsion if c.mu_torsion else 0.0
-                            for c in self._template])
-        self._tau = self._off[:-1][self._model == 2] + 3
         self._e0 = self.e0 if self.e0 is not None else np.zeros(self.n)
         if self.e0 is None:
             self._e0[self.normal_index] = 1.0
