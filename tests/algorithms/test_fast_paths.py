@@ -13,6 +13,7 @@ import gfobench
 from gfobench import GraspController, InvalidOption, solve_batch
 from gfobench.algorithms.claims import GAP_RTOL, checked, gap_bound
 from gfobench.kernels import claims as kclaims
+from gfobench.kernels import kkt
 from gfobench.problems.contact import Contact
 from gfobench.problems.fuzz import fuzz_grasps
 from gfobench.problems.generators import generate
@@ -139,22 +140,28 @@ def test_the_batch_judges_every_verdict_as_solver_solve_does(monkeypatch):
     """Synthetic check rows: a verdict that holds stays optimal, an unbalanced or not
     strictly inside claim is failed, an unsettled gap goes to the rank-aware bound (which
     decides), and no other status is touched."""
+    import gfobench.algorithms.claims as cl
     import gfobench.realtime.batch as bt
 
     V = kclaims
     verdicts = [V.HOLDS, V.UNBALANCED, V.NOT_STRICT, V.GAP_UNSETTLED, V.GAP_UNSETTLED,
                 V.UNBALANCED]
-    CHK = np.zeros((6, kclaims.CHECK_SIZE))
+    CHK = np.zeros((6, kclaims.CHECK_SIZE))  # phi 0, lambda_min 1, balance 0, scale 1
+    CHK[:, kclaims.I_LAM], CHK[:, kclaims.I_SCALE] = 1.0, 1.0
+    CHK[:, kclaims.I_BOUND] = math.inf
     CHK[:, kclaims.I_VERDICT] = verdicts
+    CHK[1, kclaims.I_BAL], CHK[2, kclaims.I_LAM] = 1.0, 0.0  # unbalanced, not strict
+    INFO = np.zeros((6, kkt.INFO_SIZE))
+    INFO[:, kkt.I_STATUS] = [kkt.OPTIMAL] * 5 + [kkt.MAX_ITER]
     status = np.array(["optimal"] * 5 + ["max_iter"], dtype=object)
     asked = []
 
     def full(problem, x, phi, tol, bound=math.inf):
-        asked.append(problem)
-        return "refuted (test)" if problem == 4 else None
+        asked.append(problem if isinstance(problem, int) else problem())
+        return "refuted (test)" if asked[-1] == 4 else None
 
-    monkeypatch.setattr(bt, "gap_refuted", full)
-    bt._judge(status, CHK, np.zeros((6, 3)), 1e-6, lambda b: b)
+    monkeypatch.setattr(cl, "gap_refuted", full)
+    bt._judge(status, CHK, np.zeros((6, 3)), INFO, 1e-6, lambda b: b)
     assert asked == [3, 4]
     assert list(status) == ["optimal", "failed", "failed", "optimal", "failed", "max_iter"]
 

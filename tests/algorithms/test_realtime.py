@@ -172,8 +172,6 @@ def test_the_claim_measure_is_what_numpy_measures():
 
 
 def test_controller_fast_path_downgrades_a_refuted_claim(monkeypatch):
-    import gfobench.realtime.controller as ctl
-
     traj = trajectory()
     hand = GraspController(["PCWF"] * 3, 0.5)
     P, N, T = traj.contact_arrays(10)
@@ -184,14 +182,10 @@ def test_controller_fast_path_downgrades_a_refuted_claim(monkeypatch):
         seen.append((values[1], values[2], values[4], maxdet, tol))
         return "refuted for the test"
 
-    import types
+    import gfobench.algorithms.maxdet_kkt as mk
 
-    from gfobench.kernels import claims as kclaims
-
-    never = types.SimpleNamespace(**{k: getattr(kclaims, k) for k in dir(kclaims)
-                                     if k.isupper()} | {"HOLDS": -1.0})
-    monkeypatch.setattr(ctl, "kclaims", never)  # no compiled verdict settles the claim
-    monkeypatch.setattr(ctl, "refuted", refute)
+    monkeypatch.setattr(mk, "HOLDS", -1.0)  # no compiled verdict settles the claim
+    monkeypatch.setattr(mk, "refuted", refute)
     out = hand.step(P, N, traj.wrench, T)
     assert out.status == "failed" and "refuted for the test" in out.message
     assert out.x is None and hand.x_prev is None
@@ -217,7 +211,7 @@ def test_batch_downgrades_a_refuted_claim(monkeypatch):
     problems = generate("random", 4, seed=2, fingers=(3,))
     assert set(solve_batch(problems).status) == {"optimal"}
 
-    def refute_all(status, CHK, X, tol, problem):
+    def refute_all(status, CHK, X, INFO, tol, problem):
         status[status == "optimal"] = "failed"
 
     monkeypatch.setattr(bt, "_judge", refute_all)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,8 @@ import numpy as np
 from gfobench.algorithms import alarm
 from gfobench.algorithms.arguments import solve_limits
 from gfobench.algorithms.base import Option, RunOutput, Solver, SolveResult, Status, WarmStart
+from gfobench.algorithms.claims import refuted
+from gfobench.certificate import W_REFUTED, certificate_refuted
 from gfobench.kernels import kkt, units
 from gfobench.kernels.claims import CHECK_SIZE, HOLDS, I_PHI, I_VERDICT
 from gfobench.kernels.control import solve_checked
@@ -47,6 +50,8 @@ KKT_STATUS = {kkt.OPTIMAL: "optimal", kkt.INFEASIBLE_RANGE: "infeasible",
            kkt.TIME_LIMIT: "time_limit"}
 #: the kernel's status codes as Status members (looked up, not converted, per call)
 KKT_STATUS_OF = {code: Status(s) for code, s in KKT_STATUS.items()}
+_OPTIMAL, _INFEASIBLE_RANGE, _INFEASIBLE_CONE, _UNBOUNDED = (
+    kkt.OPTIMAL, kkt.INFEASIBLE_RANGE, kkt.INFEASIBLE_CONE, kkt.UNBOUNDED)
 
 
 def kkt_message(info: np.ndarray, start: bool = False) -> str:
@@ -68,6 +73,29 @@ def unbounded_ray(problem: GraspProblem) -> np.ndarray | None:
     ok = units.ray(problem.G, problem.wrench, problem.weights, problem.positions, fl.model,
                    fl.mu, fl.c, fl.off, fl.tau, ray)
     return ray if ok else None
+
+
+def judged(code: int, chk: Sequence[float] | np.ndarray, x: np.ndarray, tol: float,
+           problem: Callable[[], GraspProblem]) -> tuple[Status, str | None]:
+    """The status a compiled maxdet-kkt call earns (the harness's rule, for the calls that
+    do not go through ``Solver.solve``'s judge: GraspController.step, solve_batch): the
+    claimed status of the kernel's code, or FAILED with why when the claim is refuted.
+    ``chk``: kernels.claims.check's (its verdict settles an optimal claim unless the
+    multipliers' bound is too loose, then ``refuted``'s rank-aware bound decides; an
+    infeasible one's w was checked in the kernel); an unbounded claim is checked by its
+    ray.  ``problem()`` builds the GraspProblem only where a check needs it."""
+    status = KKT_STATUS_OF[code]
+    if code == _OPTIMAL or code == _INFEASIBLE_RANGE or code == _INFEASIBLE_CONE:
+        if chk[I_VERDICT] == HOLDS:
+            return status, None  # (the common case first: this runs every control step)
+        why = (refuted(problem, x, True, chk, maxdet=True, tol=tol) if code == _OPTIMAL
+               else W_REFUTED)
+    elif code == _UNBOUNDED:  # a ray that passes, or failed (no forces either way)
+        p = problem()
+        why = certificate_refuted(p, "unbounded", x, unbounded_ray(p))
+    else:
+        return status, None
+    return (status if why is None else Status.FAILED), why
 
 
 class MaxDetKKT(Solver):

@@ -15,14 +15,13 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
 from gfobench import algorithms
 from gfobench.algorithms.arguments import solve_limits
-from gfobench.algorithms.claims import gap_refuted
-from gfobench.algorithms.maxdet_kkt import KKT_STATUS, MaxDetKKT, unbounded_ray
-from gfobench.certificate import certificate_refuted
+from gfobench.algorithms.maxdet_kkt import KKT_STATUS, MaxDetKKT, judged
 from gfobench.errors import InvalidProblem
 from gfobench.kernels import claims as kclaims
 from gfobench.kernels import cones, kkt
@@ -139,7 +138,7 @@ def _kkt_arrays(st: Stacked, tol: float, max_iter: int, parallel: bool,
     codes = INFO[:, kkt.I_STATUS].astype(np.int64)
     codes[BAD[:, 0] != OK] = len(_NAMES) - 1
     status = _NAMES[codes]
-    _judge(status, CHK, X, tol, problem)
+    _judge(status, CHK, X, INFO, tol, problem)
     bad = status != "optimal"
     X[bad] = np.nan
     X[np.arange(n) >= st.n[:, None]] = np.nan  # the padding of smaller grasps
@@ -148,24 +147,17 @@ def _kkt_arrays(st: Stacked, tol: float, max_iter: int, parallel: bool,
     return X, status, INFO[:, kkt.I_ITER].astype(np.int64), obj
 
 
-def _judge(status: np.ndarray, CHK: np.ndarray, X: np.ndarray, tol: float,
+def _judge(status: np.ndarray, CHK: np.ndarray, X: np.ndarray, INFO: np.ndarray, tol: float,
            problem: Callable[[int], GraspProblem]) -> None:
-    """Each ``optimal`` claim checked as Solver.solve checks it (in place): the compiled
-    verdict of kernels.claims.check, the rank-aware gap bound where the multipliers' bound
-    is too loose; an ``infeasible`` one by its certificate (checked in the kernel:
-    kernels.control.solve_checked); an ``unbounded`` one by its ray (its x is not
-    returned: no optimum); a refuted claim is ``failed``."""
-    for b in np.flatnonzero(status == "unbounded"):  # with a ray that passes, or failed
-        p = problem(int(b))
-        if certificate_refuted(p, "unbounded", X[b], unbounded_ray(p)) is not None:
-            status[b] = "failed"
+    """Each claim judged as GraspController.step judges it (``maxdet_kkt.judged``, in
+    place): a claim whose compiled verdict holds, vectorized; every other one (and every
+    unbounded one: its ray) through ``judged``; a refuted claim is ``failed``."""
     verdict = CHK[:, kclaims.I_VERDICT]
-    status[(status == "infeasible") & (verdict != kclaims.HOLDS)] = "failed"  # w refuted
-    claimed = status == "optimal"
-    status[claimed & (verdict != kclaims.HOLDS) & (verdict != kclaims.GAP_UNSETTLED)] = "failed"
-    for b in np.flatnonzero(claimed & (verdict == kclaims.GAP_UNSETTLED)):
-        if gap_refuted(problem(int(b)), X[b], float(CHK[b, kclaims.I_PHI]), tol) is not None:
-            status[b] = "failed"
+    settled = ((status == "optimal") | (status == "infeasible")) & (verdict == kclaims.HOLDS)
+    for b in np.flatnonzero(~settled & (status != "failed") & (status != "max_iter")
+                            & (status != "time_limit")):
+        st, _ = judged(int(INFO[b, kkt.I_STATUS]), CHK[b], X[b], tol, partial(problem, int(b)))
+        status[b] = str(st)
 
 
 def _from_arrays(template: GraspProblem, P, N, T, F, b: int) -> GraspProblem:

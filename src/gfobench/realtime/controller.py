@@ -20,9 +20,7 @@ import numpy as np
 from gfobench import algorithms
 from gfobench.algorithms.arguments import solve_limits
 from gfobench.algorithms.base import Solver, SolveResult, Status
-from gfobench.algorithms.claims import refuted
-from gfobench.algorithms.maxdet_kkt import KKT_STATUS_OF, MaxDetKKT, kkt_message, unbounded_ray
-from gfobench.certificate import W_REFUTED, certificate_refuted
+from gfobench.algorithms.maxdet_kkt import KKT_STATUS_OF, MaxDetKKT, judged, kkt_message
 from gfobench.errors import GfobenchError, InvalidProblem
 from gfobench.kernels import claims as kclaims
 from gfobench.kernels import grasp as kgrasp
@@ -33,7 +31,7 @@ from gfobench.problems.flat import of_contacts
 from gfobench.problems.problem import GraspProblem, _numbers
 
 _F64 = np.dtype(np.float64)  # (builtin dtypes are singletons: ``a.dtype is _F64``)
-_I_STATUS, _I_ITER, _I_PHI, _I_VERDICT = kkt.I_STATUS, kkt.I_ITER, kclaims.I_PHI, kclaims.I_VERDICT
+_I_STATUS, _I_ITER, _I_PHI = kkt.I_STATUS, kkt.I_ITER, kclaims.I_PHI
 _FIELD = {kgrasp.BAD_POSITION: "position (finite, |value| <= 1e9 m)",
           kgrasp.BAD_NORMAL: "normal (finite, nonzero)",
           kgrasp.BAD_TANGENT: "tangent (finite, not along the normal)"}
@@ -197,18 +195,9 @@ class GraspController:
                 raise InvalidProblem(f"wrench must be 6 finite numbers, got {wrench!r:.80}")
             raise InvalidProblem(f"contact {int(self._bad[0])}: {_FIELD[code]}")
         il, cl = info.tolist(), chk.tolist()
-        status, it = KKT_STATUS_OF[int(il[_I_STATUS])], int(il[_I_ITER])
-        why = None
-        if status is Status.OPTIMAL and cl[_I_VERDICT] != kclaims.HOLDS:
-            why = refuted(lambda: self.problem(P, N, f, T), x, True, chk, maxdet=True,
-                          tol=self._default_tol)  # the harness's check: Solver.solve's rule
-        elif status is Status.INFEASIBLE and cl[_I_VERDICT] != kclaims.HOLDS:
-            why = W_REFUTED  # checked in the kernel (kernels.control.solve_checked)
-        elif status is Status.UNBOUNDED:  # a ray that passes, or failed (no forces either way)
-            p = self.problem(P, N, f, T)
-            why = certificate_refuted(p, "unbounded", x, unbounded_ray(p))
-        if why is not None:
-            status = Status.FAILED
+        it = int(il[_I_ITER])
+        status, why = judged(int(il[_I_STATUS]), cl, x, self._default_tol,
+                             lambda: self.problem(P, N, f, T))
         t1 = time.perf_counter()
         self._epoch += 1
         lazy = (self, self._epoch, il, why)
