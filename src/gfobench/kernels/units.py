@@ -5,6 +5,9 @@ L) and e0, of unit 1/force, is multiplied by F.  Q(x) = F Q_s(x_s), so phi(x) = 
 - n log F, and the forces found do not depend on the units of the problem (with e0
 converted along).  F = (|f| + |m| / L) / k + n / |e0|_1: the scale f_o sets, plus the one
 e0 sets (with f_o = 0 the optimum has e0.x = n); L = max |p_i| (else max mu_t, else 1).
+The other solvers' twin (problems/scaled.py) takes one of the two scales, rounded to a power
+of two (exact scaling, shared contact models); here both are needed, for the first weight
+stage tau0 = TAU0 F_e / F, and the kernel converts back in the same call.
 """
 
 from __future__ import annotations

@@ -9,6 +9,9 @@ interior-point solvers' absolute tolerances see), else (e0 = 0) (|f| + |m| / L) 
 one f_o sets; L = max |p_i| (else max mu_t, else 1).  Both are rounded to the nearest
 power of two, so the scaling is exact in floating point, a problem at unit scale is its own
 twin (bit for bit) and grasps of one size share their scaled contact models (``model_key``).
+maxdet-kkt scales itself instead (``kernels/units.py``, inside its compiled call): its F is
+the sum of both scales, unrounded, because its first weight stage is their ratio (F_e / F);
+the forces found do not depend on either choice of units.
 """
 
 from __future__ import annotations
