@@ -144,16 +144,20 @@ def test_the_batch_judges_every_verdict_as_solver_solve_does(monkeypatch):
     import gfobench.realtime.batch as bt
 
     V = kclaims
+    # optimal x 5, max_iter, infeasible (w holds), infeasible (w refuted), failed (bad data)
     verdicts = [V.HOLDS, V.UNBALANCED, V.NOT_STRICT, V.GAP_UNSETTLED, V.GAP_UNSETTLED,
-                V.UNBALANCED]
-    CHK = np.zeros((6, kclaims.CHECK_SIZE))  # phi 0, lambda_min 1, balance 0, scale 1
+                V.UNBALANCED, V.HOLDS, V.CERT_REFUTED, V.UNBALANCED]
+    m = len(verdicts)
+    CHK = np.zeros((m, kclaims.CHECK_SIZE))  # phi 0, lambda_min 1, balance 0, scale 1
     CHK[:, kclaims.I_LAM], CHK[:, kclaims.I_SCALE] = 1.0, 1.0
     CHK[:, kclaims.I_BOUND] = math.inf
     CHK[:, kclaims.I_VERDICT] = verdicts
     CHK[1, kclaims.I_BAL], CHK[2, kclaims.I_LAM] = 1.0, 0.0  # unbalanced, not strict
-    INFO = np.zeros((6, kkt.INFO_SIZE))
-    INFO[:, kkt.I_STATUS] = [kkt.OPTIMAL] * 5 + [kkt.MAX_ITER]
-    status = np.array(["optimal"] * 5 + ["max_iter"], dtype=object)
+    INFO = np.zeros((m, kkt.INFO_SIZE))
+    INFO[:, kkt.I_STATUS] = ([kkt.OPTIMAL] * 5 + [kkt.MAX_ITER, kkt.INFEASIBLE_CONE,
+                             kkt.INFEASIBLE_RANGE, kkt.OPTIMAL])
+    status = np.array(["optimal"] * 5 + ["max_iter", "infeasible", "infeasible", "failed"],
+                      dtype=object)
     asked = []
 
     def full(problem, x, phi, tol, bound=math.inf):
@@ -161,9 +165,10 @@ def test_the_batch_judges_every_verdict_as_solver_solve_does(monkeypatch):
         return "refuted (test)" if asked[-1] == 4 else None
 
     monkeypatch.setattr(cl, "gap_refuted", full)
-    bt._judge(status, CHK, np.zeros((6, 3)), INFO, 1e-6, lambda b: b)
+    bt._judge(status, CHK, np.zeros((m, 3)), INFO, 1e-6, lambda b: b)
     assert asked == [3, 4]
-    assert list(status) == ["optimal", "failed", "failed", "optimal", "failed", "max_iter"]
+    assert list(status) == ["optimal", "failed", "failed", "optimal", "failed", "max_iter",
+                            "infeasible", "failed", "failed"]
 
 
 def test_the_compiled_verdict_is_the_rule_of_refuted():

@@ -209,6 +209,10 @@ def test_x_of_z_inverts_the_gradient_of_log_det(contact, margin):
         assert x2[0] == x2[1] == 7.0 and not H[0].any()
         Hi = H[1, :s, :s]
         assert cones.neg_logdet_hess_inv(m, mu, c, x, Hi_x)
+        view = np.full((6, 6), 5.0)  # a non-contiguous view: the same block, the rest left
+        assert cones.neg_logdet_hess_inv(m, mu, c, x, view[1:1 + s, 2:2 + s])
+        np.testing.assert_array_equal(view[1:1 + s, 2:2 + s], Hi_x)
+        assert (view[0] == 5.0).all() and (view[:, :2] == 5.0).all()
         tol = 1e-9 if margin > 1e-4 else 1e-3  # from x: cancellation in a^2 - |w|^2
         np.testing.assert_allclose(Hi, Hi_x, rtol=tol, atol=tol * np.abs(Hi).max())
     z = dual_points(contact, rng, 0.5)[0]

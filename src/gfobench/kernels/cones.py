@@ -131,8 +131,7 @@ def neg_logdet_hess_inv(model, mu, c, x, Hinv):
     nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
     if not a > nw:
         return False
-    _hess_inv(model, mu, c, a, w0, w1, w2, 0.5 * (a - nw) * (a + nw),
-              Hinv.reshape((1, Hinv.shape[0], Hinv.shape[1])), 0)
+    _hess_inv(model, mu, c, a, w0, w1, w2, 0.5 * (a - nw) * (a + nw), Hinv[np.newaxis], 0)
     return True
 
 

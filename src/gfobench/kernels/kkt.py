@@ -6,8 +6,8 @@ step eliminates H contact by contact and solves the r x r Schur complement S = A
 
 Infeasible start: x is never balanced before the last step.  Every iterate is the exact
 minimizer x(nu) of the Lagrangian phi(x) + nu^T (A x - beta), i.e. grad log det Q(x) =
-z = e0 + A^T nu, in closed form per contact (cones.x_of_z), so x is strictly inside the
-cones and the dual residual is zero; the KKT step in nu is the Newton step of the dual
+z = e0 + A^T nu, in closed form per contact (cones.x_of_z_hess_inv), so x is strictly
+inside the cones and the dual residual is zero; the KKT step in nu is the Newton step of the dual
 function g(nu) = -nu^T beta + n - log det Q(x(nu)) (gradient A x - beta, Hessian -S), and
 the line search is on g (x(nu), g and the certificate distance: kkt_dual.py).  The last
 step is the primal KKT step, which balances x.  nu = 0
@@ -20,9 +20,10 @@ so lambda < 1 anywhere means g has a maximizer (Nesterov, Introductory Lectures,
 Weight stages (tau < 1): each new stage starts from the tangent predictor of the path
 nu(tau) (S nu' = -A H^-1 e0) after the last Newton step dn of the old stage, which keeps
 A x(nu) ~ beta to first order (scaling nu along, the fallback, divides x by 10).
-e0 outside the open dual cones: the dual phase I of kernels/dual_start.py finds a start
-nu, or a ray d that makes phi unbounded below; then the weights are replaced by normal
-ones to decide feasibility, and a strictly feasible x is returned with UNBOUNDED.
+e0 outside the open dual cones: the dual phase I of kernels/dual_start.py (through
+kkt_dual.dual_start_nu) finds a start nu, or a ray d that makes phi unbounded below; then
+the weights are replaced by normal ones to decide feasibility, and a strictly feasible x is
+returned with UNBOUNDED.
 """
 
 from __future__ import annotations
