@@ -233,13 +233,17 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
     Hb, Ht, Hs = np.zeros((k, 4, 4)), np.zeros((k, 4, 4)), np.zeros((4, 4))
     S, S0 = np.zeros((r, r)), np.zeros((r, r))
     rp, nu, dn, nt, col = np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(6)
-    info[I_WARM] = 1.0 if warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb) else 0.0
+    ld = warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb)  # x(nu) in g
+    info[I_WARM] = 1.0 if ld > -math.inf else 0.0
     tau = 1.0 if info[I_WARM] or not tau0 > 0.0 else min(1.0, tau0)
-    if not info[I_WARM]:
-        nu[:] = 0.0
     eb = e0.copy()  # the weights (the normal ones where phi is unbounded below)
     ew = tau * eb  # the weights of the current stage
-    ld, unbounded = dual_start_nu(model, mu, c, off, A, eb, ew, nu, z, x, g, Hb, tau)
+    unbounded = False
+    if info[I_WARM]:  # centred at the warm nu already (z, Hb; the weights e0 = ew)
+        x[:] = g
+    else:
+        nu[:] = 0.0
+        ld, unbounded = dual_start_nu(model, mu, c, off, A, eb, ew, nu, z, x, g, Hb, tau)
     if ld == -math.inf:
         info[I_STATUS] = E0_OUTSIDE
         return

@@ -60,28 +60,29 @@ def unit_violation(A, beta, model, mu, c, off, v, col, y, a):
 
 @njit(cache=True)
 def warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb):
-    """nu with A^T nu closest to grad log det Q(x) - e0 (least squares); False when x is
-    not strictly inside the cones or e0 + A^T nu is not strictly inside the dual cones."""
+    """nu with A^T nu closest to grad log det Q(x) - e0 (least squares), centred there:
+    z = e0 + A^T nu, x(nu) into g, H_i^-1 into Hb; returns log det Q(x(nu)), -inf when x
+    is not strictly inside the cones or z not strictly inside the dual cones."""
     r, n = A.shape
     for i in range(model.shape[0]):
         o, o1 = off[i], off[i + 1]
         if cones.neg_logdet_derivs(model[i], mu[i], c[i], x[o:o1], g[o:o1], Hs) == -math.inf:
-            return False
+            return -math.inf
     M = np.zeros((r, r))
     for j in range(r):
         s = 0.0
         for q in range(n):
             s -= A[j, q] * (g[q] + e0[q])
         nu[j] = s
-        for l in range(r):
+        for l in range(j + 1):  # the lower triangle: all that chol reads
             t = 0.0
             for q in range(n):
                 t += A[j, q] * A[l, q]
             M[j, l] = t
     if not chol(M, r):
-        return False
+        return -math.inf
     chol_solve(M, r, nu, nu)
-    return center(model, mu, c, off, e0, A, nu, z, g, Hb) > -math.inf
+    return center(model, mu, c, off, e0, A, nu, z, g, Hb)
 
 
 @njit(cache=True, inline="always")
