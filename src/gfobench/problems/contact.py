@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import StrEnum
 
@@ -261,3 +262,10 @@ class Contact:
         if self.mu_torsion is not None:
             d["mu_torsion"] = self.mu_torsion
         return d
+
+
+def model_key_of(contacts: Sequence[Contact]) -> tuple:
+    """What a contact list's off-line data depends on: (models, mu, mu_torsion) per contact
+    (``GraspProblem.model_key``; the key of problems/flat.py's cached kernel arrays)."""
+    return (tuple(c.model for c in contacts), tuple(float(c.mu) for c in contacts),
+            tuple(c.mu_torsion for c in contacts))

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gfobench.kernels import cones
+from gfobench.problems.contact import model_key_of
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -52,8 +53,7 @@ def flatten(problem: GraspProblem) -> Flat:
 
 def of_contacts(contacts: Sequence[Contact]) -> Flat:
     """The arrays of a contact list: ``flatten`` of any problem with these contacts."""
-    return _flatten((tuple(c.model for c in contacts), tuple(float(c.mu) for c in contacts),
-                     tuple(c.mu_torsion for c in contacts)))
+    return _flatten(model_key_of(contacts))
 
 
 def of_models(models: tuple) -> Flat:

@@ -10,7 +10,14 @@ from functools import cached_property
 import numpy as np
 
 from gfobench.errors import InvalidProblem
-from gfobench.problems.contact import LIMIT, Contact, ContactModel, contact_frames, flush_tiny
+from gfobench.problems.contact import (
+    LIMIT,
+    Contact,
+    ContactModel,
+    contact_frames,
+    flush_tiny,
+    model_key_of,
+)
 from gfobench.problems.grasp import (
     BlockLMI,
     Reduction,
@@ -186,8 +193,7 @@ class GraspProblem:
     @cached_property
     def model_key(self) -> tuple:
         """What the off-line data (LMI basis, Li-Qin's B1) depends on."""
-        return (self.models, tuple(self.mu.tolist()),
-                tuple(c.mu_torsion for c in self.contacts))
+        return model_key_of(self.contacts)
 
     @cached_property
     def lmi(self) -> BlockLMI:

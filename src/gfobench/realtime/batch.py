@@ -152,10 +152,9 @@ def _judge(status: np.ndarray, CHK: np.ndarray, X: np.ndarray, INFO: np.ndarray,
     """Each claim judged as GraspController.step judges it (``maxdet_kkt.judged``, in
     place): a claim whose compiled verdict holds, vectorized; every other one (and every
     unbounded one: its ray) through ``judged``; a refuted claim is ``failed``."""
-    verdict = CHK[:, kclaims.I_VERDICT]
-    settled = ((status == "optimal") | (status == "infeasible")) & (verdict == kclaims.HOLDS)
-    for b in np.flatnonzero(~settled & (status != "failed") & (status != "max_iter")
-                            & (status != "time_limit")):
+    claims = np.isin(status, ("optimal", "infeasible", "unbounded"))  # (bad data: failed)
+    settled = (status != "unbounded") & (CHK[:, kclaims.I_VERDICT] == kclaims.HOLDS)
+    for b in np.flatnonzero(claims & ~settled):
         st, _ = judged(int(INFO[b, kkt.I_STATUS]), CHK[b], X[b], tol, partial(problem, int(b)))
         status[b] = str(st)
 
