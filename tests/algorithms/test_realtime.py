@@ -184,7 +184,10 @@ def test_controller_fast_path_downgrades_a_refuted_claim(monkeypatch):
 
     import gfobench.algorithms.maxdet_kkt as mk
 
+    import gfobench.realtime.controller as ctl
+
     monkeypatch.setattr(mk, "HOLDS", -1.0)  # no compiled verdict settles the claim
+    monkeypatch.setattr(ctl, "_HOLDS", -1.0)  # (the step's inline common case included)
     monkeypatch.setattr(mk, "refuted", refute)
     out = hand.step(P, N, traj.wrench, T)
     assert out.status == "failed" and "refuted for the test" in out.message
@@ -217,3 +220,45 @@ def test_batch_downgrades_a_refuted_claim(monkeypatch):
     monkeypatch.setattr(bt, "_judge", refute_all)
     out = solve_batch(problems)
     assert set(out.status) == {"failed"} and np.isnan(out.x).all()
+
+
+def test_packed_step_equals_control_step_and_its_views_tile_the_buffers():
+    """step_packed (the controller's call) gives control_step's outputs bit for bit, and
+    step_views cuts FB and IB into disjoint views that cover them exactly."""
+    from gfobench.kernels import kkt
+    from gfobench.kernels.claims import CHECK_SIZE
+    from gfobench.kernels.control import control_step, step_buffers, step_packed, step_views
+
+    models = ["SFCE", "FPC", "PCWF", "SFCE"]
+    hand = GraspController(models, [0.4, 0.6, 0.5, 0.7], mu_torsion=[0.02, None, None, 0.01])
+    k, n = hand.k, hand.n
+    fb, ib = step_buffers(k, n, 2)
+    views = step_views(fb, ib, k, n)
+    for buf in (fb, ib):
+        mine = [v for v in views if np.shares_memory(v, buf)]
+        assert sum(v.size for v in mine) == buf.size
+        for i, a in enumerate(mine):
+            assert all(not np.shares_memory(a, b) for b in mine[i + 1:])
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        P = rng.normal(size=(k, 3)) * 0.05
+        N = -P / np.linalg.norm(P, axis=1, keepdims=True) + 0.1 * rng.normal(size=(k, 3))
+        T = np.full((k, 3), np.nan)
+        f = rng.normal(size=6)
+        x1, x2 = np.zeros(n), np.zeros(n)
+        F1, F2 = np.empty((k, 4)), np.empty((k, 4))
+        fb2, ib2 = hand._fb.copy(), hand._ib.copy()
+        c1 = step_packed(P, N, T, f, x1, 1e-6, 100, np.inf, fb2, ib2, F1)
+        e0, mu, c, _, _, _, _, info, chk, model, off, tau, _ = step_views(fb2, ib2, k, n)
+        G, frames, bad = np.empty((6, n)), np.empty((k, 3, 3)), np.zeros(1, np.int64)
+        nu, w, info2, chk2 = (np.empty(6), np.empty(6), np.zeros(kkt.INFO_SIZE),
+                              np.empty(CHECK_SIZE))
+        c2 = control_step(P, N, T, f, hand._e0, hand._model, hand._mu, hand._c, hand._off,
+                          hand._tau, x2, 1e-6, 100, np.inf, G, frames, bad,
+                          np.empty((0, n)), nu, w, info2, chk2, F2)
+        assert c1 == c2
+        np.testing.assert_array_equal(x1, x2)
+        np.testing.assert_array_equal(info, info2)
+        np.testing.assert_array_equal(chk, chk2)
+        if info[kkt.I_STATUS] == kkt.OPTIMAL:
+            np.testing.assert_array_equal(F1, F2)

@@ -6,7 +6,7 @@ Every time is ``time.perf_counter()`` around one public call after a warm-up, BL
 threaded; calls under comparison are interleaved (each round times every call once per
 grasp or step, in a fresh random order each time), so a drift of the shared machine hits
 them alike.  "kernel" is the compiled Newton alone (``kernels.units.solve`` on the grasp's
-arrays, or ``kernels.control.control_step`` for a step: grasp map, Newton and the
+arrays, or ``kernels.control.step_packed`` for a step: grasp map, Newton and the
 harness's check); "kernel (A/A)" times the same kernel again under a second name: its
 ratio to "kernel" is the run's noise floor.  A ratio is the median over rounds of the
 ratio of the per-round medians, with a 95 % bootstrap interval over rounds.  The yardstick
@@ -40,8 +40,7 @@ from gfobench.algorithms import get
 from gfobench.bench.config import PUBLIC_ROUNDS
 from gfobench.bench.store.storage import write_json
 from gfobench.kernels import kkt, units
-from gfobench.kernels.claims import CHECK_SIZE
-from gfobench.kernels.control import control_step
+from gfobench.kernels.control import step_packed
 from gfobench.problems.contact import Contact
 from gfobench.problems.flat import flatten
 from gfobench.problems.generators import generate
@@ -127,17 +126,12 @@ def controller(k: int, rounds: int, rng) -> dict:
     hand = GraspController(models, 0.5, mu_torsion=mu_t, tol=TOL)
     arrays = [traj.contact_arrays(s) for s in range(0, len(traj), 4)]
     f = traj.wrench
-    # the kernel with its own warm state (the controller's arrays, copied)
-    kx = np.zeros(hand.n)
-    kargs = [np.empty_like(a) for a in (hand._G, hand._frames)]
-    kbad, krec = np.zeros(1, np.int64), np.empty((0, hand.n))
-    knu, kw, kinfo = np.empty(6), np.empty(6), np.zeros(kkt.INFO_SIZE)
-    kchk, kforces = np.empty(CHECK_SIZE), np.empty((hand.k, 4))
+    # the kernel with its own warm state (copies of the controller's two buffers)
+    kx, kfb, kib = np.zeros(hand.n), hand._fb.copy(), hand._ib.copy()
+    kforces = np.empty((hand.k, 4))
 
     def kernel(P, N, T):
-        control_step(P, N, T, f, hand._e0, hand._model, hand._mu, hand._c, hand._off,
-                     hand._tau, kx, TOL, 100, np.inf, kargs[0], kargs[1], kbad, krec, knu,
-                     kw, kinfo, kchk, kforces)
+        step_packed(P, N, T, f, kx, TOL, 100, np.inf, kfb, kib, kforces)
 
     t = interleaved({"control_step kernel": [partial(kernel, *a) for a in arrays],
                      "GraspController.step": [partial(hand.step, a[0], a[1], f, a[2])

@@ -16,6 +16,7 @@ from gfobench.kernels.claims import (
     CERT_REFUTED,
     CERT_ROUND,
     CERT_RTOL,
+    CHECK_SIZE,
     HOLDS,
     I_VERDICT,
     certificate_holds,
@@ -57,6 +58,41 @@ def control_step(P, N, T, f_o, e0, model, mu, c, off, tau, x, tol, max_iter, t_e
                   w, info, chk)
     world_forces(x, model, off, frames, forces)
     return OK
+
+
+@njit(cache=True)
+def step_views(FB, IB, k, n):
+    """The arrays of ``control_step`` packed in one float array FB (e0, mu, c, G, frames,
+    nu, w, info, chk) and one int array IB (model, off, tau, bad): views, the one layout
+    of ``step_packed`` and of the controller that allocates them (``step_buffers``)."""
+    e0, mu, c = FB[:n], FB[n:n + k], FB[n + k:n + 2 * k]
+    o = n + 2 * k
+    G = FB[o:o + 6 * n].reshape((6, n))
+    o += 6 * n
+    frames = FB[o:o + 9 * k].reshape((k, 3, 3))
+    o += 9 * k
+    nu, w, info = FB[o:o + 6], FB[o + 6:o + 12], FB[o + 12:o + 12 + kkt.INFO_SIZE]
+    o += 12 + kkt.INFO_SIZE
+    chk = FB[o:o + CHECK_SIZE]
+    model, off = IB[:k], IB[k:2 * k + 1]
+    tau, bad = IB[2 * k + 1:IB.shape[0] - 1], IB[IB.shape[0] - 1:]
+    return e0, mu, c, G, frames, nu, w, info, chk, model, off, tau, bad
+
+
+def step_buffers(k: int, n: int, ntau: int) -> tuple[np.ndarray, np.ndarray]:
+    """(FB, IB) of ``step_views`` for k contacts, n forces and ntau x_tau, zeroed."""
+    return (np.zeros(n + 2 * k + 6 * n + 9 * k + 12 + kkt.INFO_SIZE + CHECK_SIZE),
+            np.zeros(2 * k + 2 + ntau, dtype=np.int64))
+
+
+@njit(cache=True)
+def step_packed(P, N, T, f_o, x, tol, max_iter, t_end, FB, IB, forces):
+    """``control_step`` with its fixed and work arrays packed (``step_views``): eleven
+    arguments instead of 23, for the dispatch of a call per control step."""
+    k, n = P.shape[0], x.shape[0]
+    e0, mu, c, G, frames, nu, w, info, chk, model, off, tau, bad = step_views(FB, IB, k, n)
+    return control_step(P, N, T, f_o, e0, model, mu, c, off, tau, x, tol, max_iter, t_end,
+                        G, frames, bad, np.empty((0, n)), nu, w, info, chk, forces)
 
 
 @njit(cache=True)

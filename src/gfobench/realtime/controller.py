@@ -25,13 +25,14 @@ from gfobench.errors import GfobenchError, InvalidProblem
 from gfobench.kernels import claims as kclaims
 from gfobench.kernels import grasp as kgrasp
 from gfobench.kernels import kkt
-from gfobench.kernels.control import BAD_WRENCH, control_step
+from gfobench.kernels.control import BAD_WRENCH, step_buffers, step_packed, step_views
 from gfobench.problems.contact import Contact, ContactModel, numeric_array, parse_model
 from gfobench.problems.flat import of_contacts
 from gfobench.problems.problem import GraspProblem, _numbers
 
 _F64 = np.dtype(np.float64)  # (builtin dtypes are singletons: ``a.dtype is _F64``)
-_I_STATUS, _I_ITER, _I_PHI = kkt.I_STATUS, kkt.I_ITER, kclaims.I_PHI
+_I_STATUS, _I_ITER, _I_PHI, _I_VERDICT = kkt.I_STATUS, kkt.I_ITER, kclaims.I_PHI, kclaims.I_VERDICT
+_OPTIMAL, _HOLDS, _STATUS_OPTIMAL = kkt.OPTIMAL, kclaims.HOLDS, Status.OPTIMAL
 _FIELD = {kgrasp.BAD_POSITION: "position (finite, |value| <= 1e9 m)",
           kgrasp.BAD_NORMAL: "normal (finite, nonzero)",
           kgrasp.BAD_TANGENT: "tangent (finite, not along the normal)"}
@@ -119,31 +120,26 @@ class GraspController:
             tol, max_iter, time_limit, self.solver.default_tol, self.solver.default_max_iter)
         self.tol, self.max_iter = tol, max_iter
         fl = of_contacts(self._template)  # the one contact encoding (problems/flat.py)
-        self._model, self._off, self._mu, self._c, self._tau = (fl.model, fl.off, fl.mu, fl.c,
-                                                                fl.tau)
+        # the compiled path (maxdet-kkt): every array of a step allocated once, here, in
+        # the two buffers of kernels.control.step_packed (a call of eleven arguments)
+        self._fb, self._ib = step_buffers(k, self.n, fl.tau.shape[0])
+        (self._e0, self._mu, self._c, self._G, self._frames, self._nu, self._w, self._info,
+         self._chk, self._model, self._off, self._tau, self._bad) = step_views(
+            self._fb, self._ib, k, self.n)
+        self._model[:], self._off[:], self._tau[:] = fl.model, fl.off, fl.tau
+        self._mu[:], self._c[:] = fl.mu, fl.c
         self._no_tangents = np.full((k, 3), np.nan)
         self._shape = (k, 3)
         self.normal_index = self._off[:-1] + np.array([m.normal_slot for m in self.models])
         self.x_prev: np.ndarray | None = None
         self._like: GraspProblem | None = None  # the generic path's template problem
-        # the compiled path (maxdet-kkt): every array of a step allocated once, here
         self.fast = isinstance(self.solver, MaxDetKKT) and not self.solver.options["record"]
-        self._e0 = self.e0 if self.e0 is not None else np.zeros(self.n)
-        if self.e0 is None:
+        if self.e0 is not None:
+            self._e0[:] = self.e0
+        else:
             self._e0[self.normal_index] = 1.0
-        self._G = np.empty((6, self.n))
-        self._frames = np.empty((k, 3, 3))
-        self._bad = np.zeros(1, dtype=np.int64)
         self._x = np.zeros(self.n)
-        self._rec = np.empty((0, self.n))
-        self._nu, self._w = np.empty(6), np.empty(6)
-        self._info = np.zeros(kkt.INFO_SIZE)
-        self._chk = np.empty(kclaims.CHECK_SIZE)  # the harness's check (kernels.claims.check)
         self._forces = np.empty((k, 4))
-        # control_step's arguments that never change: the contacts', the work arrays
-        self._grasp = (self._e0, self._model, self._mu, self._c, self._off, self._tau)
-        self._work = (self._G, self._frames, self._bad, self._rec, self._nu, self._w,
-                      self._info, self._chk)
         self._epoch = 0  # steps taken on the compiled path (a result is built before the next)
 
     def reset(self) -> None:
@@ -188,24 +184,27 @@ class GraspController:
             x[:] = self.x_prev
         t_end = math.inf if self.time_limit is None else t0 + self.time_limit
         forces = self._forces if out is None else out
-        code = control_step(P, N, T, f, *self._grasp, x, self._default_tol,
-                            self._default_iter, t_end, *self._work, forces)
+        code = step_packed(P, N, T, f, x, self._default_tol, self._default_iter, t_end,
+                           self._fb, self._ib, forces)
         if code != kgrasp.OK:
             if code == BAD_WRENCH:
                 raise InvalidProblem(f"wrench must be 6 finite numbers, got {wrench!r:.80}")
             raise InvalidProblem(f"contact {int(self._bad[0])}: {_FIELD[code]}")
-        il, cl = info.tolist(), chk.tolist()
-        it = int(il[_I_ITER])
-        status, why = judged(int(il[_I_STATUS]), cl, x, self._default_tol,
-                             lambda: self.problem(P, N, f, T))
-        t1 = time.perf_counter()
+        il, it = info.tolist(), int(info[_I_ITER])  # (il: the message's, read later)
         self._epoch += 1
+        if il[_I_STATUS] == _OPTIMAL and chk[_I_VERDICT] == _HOLDS:  # judged's common case
+            self.x_prev = x
+            return ControlStep(x, forces, _STATUS_OPTIMAL, it, float(chk[_I_PHI]),
+                               time.perf_counter() - t0, "", None, (self, self._epoch, il, None))
+        status, why = judged(int(il[_I_STATUS]), chk, x, self._default_tol,
+                             lambda: self.problem(P, N, f, T))
         lazy = (self, self._epoch, il, why)
+        t1 = time.perf_counter()
         if status is not Status.OPTIMAL:
             self.x_prev = None
-            return ControlStep(None, None, status, it, math.inf, t1 - t0, lazy=lazy)
+            return ControlStep(None, None, status, it, math.inf, t1 - t0, "", None, lazy)
         self.x_prev = x
-        return ControlStep(x, forces, status, it, cl[_I_PHI], t1 - t0, lazy=lazy)
+        return ControlStep(x, forces, status, it, float(chk[_I_PHI]), t1 - t0, "", None, lazy)
 
     def _result_of(self, step: ControlStep, epoch: int) -> SolveResult:
         """The SolveResult of a compiled step (built when first read: from the controller's

@@ -62,7 +62,8 @@ def public_calls_section(out: Path | None) -> str:
                   "harness", "wall / kernel", "cvxpy-clarabel [ms]", "cvxpy / solve",
                   "Newton steps", "A/A"], solves), "",
         "`GraspController.step` along the rolling trajectory (every 4th of its 8,001 "
-        "steps, warm), against `kernels.control.control_step` with its own warm state:", "",
+        "steps, warm), against `kernels.control.step_packed` (the compiled call it makes) "
+        "with its own warm state:", "",
         md_table(["Step (warm)", "median", "p99", "kernel median", "harness",
                   "wall / kernel",
                   "cvxpy solve / median", "cvxpy solve / p99"], steps), "",
