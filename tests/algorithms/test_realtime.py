@@ -183,7 +183,6 @@ def test_controller_fast_path_downgrades_a_refuted_claim(monkeypatch):
         return "refuted for the test"
 
     import gfobench.algorithms.maxdet_kkt as mk
-
     import gfobench.realtime.controller as ctl
 
     monkeypatch.setattr(mk, "HOLDS", -1.0)  # no compiled verdict settles the claim

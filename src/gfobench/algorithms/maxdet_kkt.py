@@ -130,6 +130,7 @@ class MaxDetKKT(Solver):
         super().__init__(**options)
         #: every field of an ``optimal`` result but the per-solve ones (``solve``'s template)
         self._optimal = self._result(Status.OPTIMAL, None, self.default_tol).__dict__
+        self._record = bool(self.options["record"])
 
     def setup(self, problem: GraspProblem) -> Flat:
         return self.cached_offline(problem, flatten)
@@ -156,14 +157,14 @@ class MaxDetKKT(Solver):
         """``Solver.solve`` in one compiled call: where the kernel's own check of the claim
         (kernels.claims.verdict, the rule of ``algorithms.claims.refuted``) says it holds,
         the result is built at once; anything else goes through ``Solver.solve``'s judge."""
-        if self.options["record"] or alarm.armed(time_limit):
+        if self._record or (time_limit is not None and alarm.armed(time_limit)):
             return super().solve(problem, start=start, tol=tol, max_iter=max_iter,
                                  time_limit=time_limit)
         tol, max_iter, time_limit = solve_limits(tol, max_iter, time_limit, self.default_tol,
                                                  self.default_max_iter)
         t0 = time.perf_counter()
         try:
-            fl = self.setup(problem)
+            fl = self._offline_cache.get(problem.model_key) or self.setup(problem)
             t1 = time.perf_counter()
             t_end = math.inf if time_limit is None else t1 + time_limit
             x, nu, w, info, chk = self._kernel(problem, fl, start, tol, max_iter, t_end)
@@ -173,13 +174,12 @@ class MaxDetKKT(Solver):
                                 message=f"{type(exc).__name__}: {exc}",
                                 solve_s=time.perf_counter() - t0)
         code, given = info[kkt.I_STATUS], start is not None
-        if code == kkt.OPTIMAL and chk[I_VERDICT] == HOLDS:
-            fields = self._optimal.copy()
-            fields.update(x=x, tol=tol, iterations=int(info[kkt.I_ITER]),
-                          objective=float(chk[I_PHI]), setup_s=t1 - t0, solve_s=t2 - t1,
-                          multipliers=nu, history=[],
-                          _message=lambda: kkt_message(info, given))
-            return SolveResult.from_fields(fields)
+        if code == kkt.OPTIMAL and chk[I_VERDICT] == HOLDS:  # one dict display: the template
+            return SolveResult.from_fields({  # and this solve's fields
+                **self._optimal, "x": x, "tol": tol, "iterations": int(info[kkt.I_ITER]),
+                "objective": float(chk[I_PHI]), "setup_s": t1 - t0, "solve_s": t2 - t1,
+                "multipliers": nu, "history": [],
+                "_message": lambda: kkt_message(info, given)})
         if code in (kkt.INFEASIBLE_RANGE, kkt.INFEASIBLE_CONE) and chk[I_VERDICT] == HOLDS:
             return self._result(Status.INFEASIBLE, None, tol, iterations=int(info[kkt.I_ITER]),
                                 message=lambda: kkt_message(info, given), certificate=w,
