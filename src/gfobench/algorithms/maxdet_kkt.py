@@ -130,7 +130,6 @@ class MaxDetKKT(Solver):
         super().__init__(**options)
         #: every field of an ``optimal`` result but the per-solve ones (``solve``'s template)
         self._optimal = self._result(Status.OPTIMAL, None, self.default_tol).__dict__
-        self._record = bool(self.options["record"])
 
     def setup(self, problem: GraspProblem) -> Flat:
         return self.cached_offline(problem, flatten)
@@ -157,14 +156,14 @@ class MaxDetKKT(Solver):
         """``Solver.solve`` in one compiled call: where the kernel's own check of the claim
         (kernels.claims.verdict, the rule of ``algorithms.claims.refuted``) says it holds,
         the result is built at once; anything else goes through ``Solver.solve``'s judge."""
-        if self._record or (time_limit is not None and alarm.armed(time_limit)):
+        if self.options["record"] or alarm.armed(time_limit):
             return super().solve(problem, start=start, tol=tol, max_iter=max_iter,
                                  time_limit=time_limit)
         tol, max_iter, time_limit = solve_limits(tol, max_iter, time_limit, self.default_tol,
                                                  self.default_max_iter)
         t0 = time.perf_counter()
         try:
-            fl = self._offline_cache.get(problem.model_key) or self.setup(problem)
+            fl = self.setup(problem)
             t1 = time.perf_counter()
             t_end = math.inf if time_limit is None else t1 + time_limit
             x, nu, w, info, chk = self._kernel(problem, fl, start, tol, max_iter, t_end)

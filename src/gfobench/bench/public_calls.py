@@ -133,10 +133,10 @@ def controller(k: int, rounds: int, rng) -> dict:
     def kernel(P, N, T):
         step_packed(P, N, T, f, kx, TOL, 100, np.inf, kfb, kib, kforces)
 
-    t = interleaved({"control_step kernel": [partial(kernel, *a) for a in arrays],
+    t = interleaved({"step_packed kernel": [partial(kernel, *a) for a in arrays],
                      "GraspController.step": [partial(hand.step, a[0], a[1], f, a[2])
                                               for a in arrays]}, rounds)
-    wall, kern = t["GraspController.step"], t["control_step kernel"]
+    wall, kern = t["GraspController.step"], t["step_packed kernel"]
     return {"step median": float(np.median(wall)) * 1e6,
             "step p99": float(np.percentile(wall, 99)) * 1e6,
             "kernel median": float(np.median(kern)) * 1e6,
