@@ -222,11 +222,14 @@ def test_batch_downgrades_a_refuted_claim(monkeypatch):
 
 
 def test_packed_step_equals_control_step_and_its_views_tile_the_buffers():
-    """step_packed (the controller's call) gives control_step's outputs bit for bit, and
-    step_views cuts FB and IB into disjoint views that cover them exactly."""
+    """step_packed (the controller's call) gives control_step's outputs bit for bit on the
+    arrays of the step's GraspProblem (flatten, weights: not the controller's views), the
+    controller's step reaches the reference optimum, and step_views cuts FB and IB into
+    disjoint views that cover them exactly."""
     from gfobench.kernels import kkt
     from gfobench.kernels.claims import CHECK_SIZE
     from gfobench.kernels.control import control_step, step_buffers, step_packed, step_views
+    from gfobench.problems.flat import flatten
 
     models = ["SFCE", "FPC", "PCWF", "SFCE"]
     hand = GraspController(models, [0.4, 0.6, 0.5, 0.7], mu_torsion=[0.02, None, None, 0.01])
@@ -239,6 +242,7 @@ def test_packed_step_equals_control_step_and_its_views_tile_the_buffers():
         for i, a in enumerate(mine):
             assert all(not np.shares_memory(a, b) for b in mine[i + 1:])
     rng = np.random.default_rng(3)
+    seen = set()
     for _ in range(20):
         P = rng.normal(size=(k, 3)) * 0.05
         N = -P / np.linalg.norm(P, axis=1, keepdims=True) + 0.1 * rng.normal(size=(k, 3))
@@ -248,16 +252,25 @@ def test_packed_step_equals_control_step_and_its_views_tile_the_buffers():
         F1, F2 = np.empty((k, 4)), np.empty((k, 4))
         fb2, ib2 = hand._fb.copy(), hand._ib.copy()
         c1 = step_packed(P, N, T, f, x1, 1e-6, 100, np.inf, fb2, ib2, F1)
-        e0, mu, c, _, _, _, _, info, chk, model, off, tau, _ = step_views(fb2, ib2, k, n)
+        info, chk = step_views(fb2, ib2, k, n)[7:9]
+        p = hand.problem(P, N, f)
+        fl = flatten(p)
         G, frames, bad = np.empty((6, n)), np.empty((k, 3, 3)), np.zeros(1, np.int64)
         nu, w, info2, chk2 = (np.empty(6), np.empty(6), np.zeros(kkt.INFO_SIZE),
                               np.empty(CHECK_SIZE))
-        c2 = control_step(P, N, T, f, hand._e0, hand._model, hand._mu, hand._c, hand._off,
-                          hand._tau, x2, 1e-6, 100, np.inf, G, frames, bad,
-                          np.empty((0, n)), nu, w, info2, chk2, F2)
+        c2 = control_step(P, N, T, f, p.weights, fl.model, fl.mu, fl.c, fl.off, fl.tau, x2,
+                          1e-6, 100, np.inf, G, frames, bad, np.empty((0, n)), nu, w, info2,
+                          chk2, F2)
         assert c1 == c2
         np.testing.assert_array_equal(x1, x2)
         np.testing.assert_array_equal(info, info2)
         np.testing.assert_array_equal(chk, chk2)
+        hand.reset()
+        out = hand.step(P, N, f)
+        seen.add(str(out.status))
         if info[kkt.I_STATUS] == kkt.OPTIMAL:
             np.testing.assert_array_equal(F1, F2)
+            ref = gfobench.reference_optimum(p)  # Clarabel, independent
+            assert out.status == "optimal"
+            assert out.objective == pytest.approx(ref.phi, abs=1e-5 * max(1.0, abs(ref.phi)))
+    assert seen == {"optimal", "infeasible"}
