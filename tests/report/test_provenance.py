@@ -25,7 +25,8 @@ def _tables() -> dict:
             "cvxpy solve / step median": 500.0, "cvxpy solve / step p99": 200.0}
     batch = {"per grasp, kernel us": 30.0, "per grasp, solve_batch us": 33.0,
              "per grasp, parallel us": 20.0, "solve_batch / kernel": [1.1, 1.0, 1.2],
-             "parallel speed-up": [1.65, 1.6, 1.7], "threads": 2}
+             "parallel speed-up": [1.65, 1.6, 1.7], "threads": 2,
+             "two-process ceiling": [1.8, 1.7, 1.9], "parallel / ceiling": [0.92, 0.9, 0.95]}
     return {"3 PCWF solve": solve, "6 SFCE solve": solve, "3 PCWF step": step,
             "6 SFCE step": step, "batch 1000 x 3": batch}
 
@@ -47,7 +48,8 @@ def test_the_provenance_names_every_command_and_commit(tmp_path):
     text = provenance.render(tmp_path)
     for want in ("gfobench run --out X", "abcdef1234", "20 min", "scripts/fuzz.py -n 7",
                  "1234567890", "bash .ci/run", "10.0 min", "1.50 [1.40, 1.60]",
-                 "200 [190, 210]x faster", "1.65 [1.60, 1.70]x on 2 threads"):
+                 "200 [190, 210]x faster", "1.65 [1.60, 1.70]x on 2 threads",
+                 "two processes at once: 1.80 [1.70, 1.90]x", "ceiling 0.92 [0.90, 0.95]"):
         assert want in text, want
     assert provenance.render(tmp_path / "missing").startswith("# Where")  # nothing stored
     line = "- noise floor (A/A, `htl (A/A)` / `htl`, median [95 %]): grid 1 [0.99, 1.01]"
@@ -56,12 +58,17 @@ def test_the_provenance_names_every_command_and_commit(tmp_path):
 
 def test_the_public_calls_section_reads_the_stored_tables(tmp_path):
     assert public_calls_section(tmp_path) == ""
+    t = _tables()
     (tmp_path / "public_calls.json").write_text(json.dumps(
-        {"rounds": 5, "tol": 1e-6, "tables": _tables()}))
+        {"rounds": 5, "tol": 1e-6, "tables": t}))
     text = public_calls_section(tmp_path)
     assert ("| 3 PCWF solve | 40.0 | 39.0 | 25.0 | 15.0 | 1.50 [1.40, 1.60] | 8.00 | "
             "200 [190, 210]") in text  # wall, reused, kernel, harness = wall - kernel
-    assert "1.65 [1.60, 1.70]" in text
+    assert "| 1.65 [1.60, 1.70] | 2 | 1.80 [1.70, 1.90] | 0.92 [0.90, 0.95] |" in text
+    del t["batch 1000 x 3"]["two-process ceiling"]  # a run from before the ceiling
+    (tmp_path / "public_calls.json").write_text(json.dumps({"rounds": 5, "tol": 1e-6,
+                                                            "tables": t}))
+    assert "| 1.65 [1.60, 1.70] | 2 | - | - |" in public_calls_section(tmp_path)
 
 
 def test_the_interleaving_order_is_fresh_for_every_call():
@@ -81,3 +88,17 @@ def test_the_ratio_interval_covers_its_median():
     b = rng.lognormal(0.0, 0.05, (30, 5))
     mid, lo, hi = public_calls.ratio(a, b, rng)
     assert lo <= mid <= hi and 1.9 < mid < 2.1 and hi - lo < 0.2
+
+
+def test_the_batch_table_measures_the_host_ceiling_with_a_twin_process():
+    """``batch``'s two-process row runs the serial batch here and in a twin process at
+    once: every figure it returns is a positive ratio, and the twin has ended (a hung twin
+    would hold the run)."""
+    import multiprocessing as mp
+
+    res = public_calls.batch(2, np.random.default_rng(0))
+    for key in ("parallel speed-up", "two-process ceiling", "parallel / ceiling"):
+        mid, lo, hi = res[key]
+        assert 0.0 < lo <= mid <= hi < 4.0, key
+    assert res["per grasp, solve_batch us"] > 0.0
+    assert not [p for p in mp.active_children() if p.is_alive()]

@@ -18,7 +18,10 @@ Grasps: 3 PCWF fingers and 6 SFCE fingers on the random set's geometry
 the controller steps along the paper's rolling trajectory (3 PCWF fingers) and a 6-finger
 SFCE version of it; the batch: 1,000 three-finger problems given as a list (50 random
 grasps with mixed contact models, each 20 times as a fresh GraspProblem: no derived data
-cached), against the Newton kernel called grasp by grasp (its dispatch included).
+cached), against the Newton kernel called grasp by grasp (its dispatch included); its
+``parallel=True`` speed-up beside the host's ceiling at that time: two processes running
+the serial batch at once do 2 x serial / their time of the work of one (the shared VM's
+second core is at times slower, measured: then no threading reaches 2x).
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ import statistics
 import time
 from collections.abc import Callable
 from functools import partial
+from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +41,7 @@ from threadpoolctl import threadpool_limits
 import gfobench
 from gfobench import GraspController, solve_batch
 from gfobench.algorithms import get
+from gfobench.algorithms.worker.process import context
 from gfobench.bench.config import PUBLIC_ROUNDS
 from gfobench.bench.store.storage import write_json
 from gfobench.kernels import kkt, units
@@ -145,26 +150,68 @@ def controller(k: int, rounds: int, rng) -> dict:
                                                       for a in arrays[:200]]))}
 
 
-def batch(rounds: int, rng) -> dict:
+def batch_problems() -> list[GraspProblem]:
+    """The batch: 50 random 3-finger grasps, each 20 times as a fresh GraspProblem."""
     base = generate("random", 50, 7, fingers=(3,))
-    ps = [GraspProblem(p.contacts, p.wrench, p.e0, p.name) for p in base * 20]  # fresh
+    return [GraspProblem(p.contacts, p.wrench, p.e0, p.name) for p in base * 20]
+
+
+def twin(conn: Connection) -> None:
+    """The second process of the two-process ceiling: one serial ``solve_batch`` of the
+    batch each time it is told (a True), its time sent back; a None ends it."""
+    with threadpool_limits(limits=1):
+        ps = batch_problems()
+        solve_batch(ps, tol=TOL)
+        conn.send(0.0)  # ready
+        while conn.recv():
+            t0 = time.perf_counter()
+            solve_batch(ps, tol=TOL)
+            conn.send(time.perf_counter() - t0)
+
+
+def batch(rounds: int, rng) -> dict:
+    """The batch against its kernel grasp by grasp, parallel=True against serial, and the
+    host's ceiling for the speed-up: two processes each running the serial batch at once
+    (a twin started here), 2 x serial / that time; all interleaved."""
+    ps = batch_problems()
     kernels = [kernel_of(GraspProblem(p.contacts, p.wrench, p.e0, p.name).prepare())
                for p in ps]  # G computed off the clock
+    ctx = context()
+    here, there = ctx.Pipe()
+    proc = ctx.Process(target=twin, args=(there,), daemon=True)
 
     def kernel_all():
         for fn in kernels:
             fn()
 
-    t = interleaved({"kernel (one core)": [kernel_all],
-                     "solve_batch": [lambda: solve_batch(ps, tol=TOL)],
-                     "solve_batch parallel": [lambda: solve_batch(ps, tol=TOL, parallel=True)]},
-                    rounds)
+    def two_processes():  # this process and the twin, each one serial batch, at once
+        here.send(True)
+        solve_batch(ps, tol=TOL)
+        here.recv()
+
+    try:
+        proc.start()
+        here.recv()  # the twin is warm
+        t = interleaved({"kernel (one core)": [kernel_all],
+                         "solve_batch": [lambda: solve_batch(ps, tol=TOL)],
+                         "solve_batch parallel": [lambda: solve_batch(ps, tol=TOL,
+                                                                      parallel=True)],
+                         "two processes": [two_processes]}, rounds)
+    finally:
+        if proc.is_alive():
+            here.send(None)
+            proc.join(10.0)
+            proc.kill()
     B = len(ps)
+    ceiling = ratio(t["solve_batch"], t["two processes"], rng)
     return {"per grasp, kernel us": float(np.median(t["kernel (one core)"])) / B * 1e6,
             "per grasp, solve_batch us": float(np.median(t["solve_batch"])) / B * 1e6,
             "per grasp, parallel us": float(np.median(t["solve_batch parallel"])) / B * 1e6,
             "solve_batch / kernel": ratio(t["solve_batch"], t["kernel (one core)"], rng),
             "parallel speed-up": ratio(t["solve_batch"], t["solve_batch parallel"], rng),
+            "two-process ceiling": tuple(2.0 * v for v in ceiling),
+            "parallel / ceiling": tuple(v / 2.0 for v in ratio(
+                t["two processes"], t["solve_batch parallel"], rng)),
             "threads": numba.get_num_threads()}
 
 

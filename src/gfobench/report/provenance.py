@@ -81,7 +81,7 @@ def _public_section(out: Path) -> list[str]:
               f"{b['per grasp, solve_batch us'] - b['per grasp, kernel us']:.1f} | "
               f"{w[0]:.2f} [{w[1]:.2f}, {w[2]:.2f}] | "
               f"parallel=True: {sp[0]:.2f} [{sp[1]:.2f}, {sp[2]:.2f}]x on {b['threads']} "
-              "threads |", "",
+              f"threads{_ceiling(b)} |", "",
               f"Kernel A/A (noise floor): {t['3 PCWF solve']['A/A'][0]:.3f} "
               f"[{t['3 PCWF solve']['A/A'][1]:.3f}, {t['3 PCWF solve']['A/A'][2]:.3f}]; "
               f"{data['rounds']} interleaved rounds; stored by the run above, or re-measured "
@@ -89,6 +89,15 @@ def _public_section(out: Path) -> list[str]:
               "(the timings below say which; `python benchmarks/measure_public_calls.py` "
               "prints it alone).", ""]
     return lines
+
+
+def _ceiling(b: dict) -> str:
+    """The host's two-process ceiling beside the speed-up (runs that measured it)."""
+    if "two-process ceiling" not in b:
+        return ""
+    c, e = b["two-process ceiling"], b["parallel / ceiling"]
+    return (f"; two processes at once: {c[0]:.2f} [{c[1]:.2f}, {c[2]:.2f}]x (the host's "
+            f"ceiling then), parallel / ceiling {e[0]:.2f} [{e[1]:.2f}, {e[2]:.2f}]")
 
 
 def _fuzz_section(out: Path) -> list[str]:

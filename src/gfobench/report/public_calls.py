@@ -47,7 +47,9 @@ def public_calls_section(out: Path | None) -> str:
     b = t["batch 1000 x 3"]
     batch = [[_us(b["per grasp, solve_batch us"]), _us(b["per grasp, parallel us"]),
               _us(b["per grasp, kernel us"]), _ratio(b["solve_batch / kernel"]),
-              _ratio(b["parallel speed-up"]), str(b["threads"])]]
+              _ratio(b["parallel speed-up"]), str(b["threads"]),
+              *((_ratio(b["two-process ceiling"]), _ratio(b["parallel / ceiling"]))
+                if "two-process ceiling" in b else ("-", "-"))]]
     return "\n".join([
         "## Public calls on the user's clock", "",
         "`time.perf_counter()` around each public call after a warm-up (maxdet-kkt, tol "
@@ -69,7 +71,10 @@ def public_calls_section(out: Path | None) -> str:
                   "cvxpy solve / median", "cvxpy solve / p99"], steps), "",
         "`solve_batch` of 1,000 random three-finger grasps given as a list (fresh "
         "problems, mixed contact models), against the Newton kernel called grasp by grasp "
-        "on one core:", "",
+        "on one core; the parallel speed-up beside the host's ceiling at that time (two "
+        "processes each running the serial batch at once: 2 x serial / their time; this "
+        "shared VM's second core is at times slower, and no threading beats it):", "",
         md_table(["per grasp", "parallel=True", "kernel", "batch / kernel",
-                  "parallel speed-up", "threads"], batch),
+                  "parallel speed-up", "threads", "two-process ceiling",
+                  "parallel / ceiling"], batch),
     ])
