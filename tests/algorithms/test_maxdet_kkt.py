@@ -164,6 +164,16 @@ def test_wrench_outside_range_of_g_is_certified_by_null_g_transpose(solver):
     assert check_certificate(p, r.certificate)
     np.testing.assert_allclose(p.G.T @ r.certificate, 0.0, atol=1e-12)
     assert r.certificate @ p.wrench < 0
+    # the kernel writes every info slot on that early return too (a NaN-filled info, as
+    # an np.empty one may be, comes back finite: its message reads them)
+    from gfobench.kernels import kkt, units
+    from gfobench.problems.flat import flatten
+
+    fl, info = flatten(p), np.full(kkt.INFO_SIZE, np.nan)
+    units.solve(p.G, p.wrench, p.weights, p.positions, fl.model, fl.mu, fl.c, fl.off,
+                fl.tau, np.zeros(p.n), 1e-9, 100, np.empty((0, p.n)), np.empty(6),
+                np.empty(6), info, np.inf)
+    assert info[kkt.I_STATUS] == kkt.INFEASIBLE_RANGE and np.isfinite(info).all()
 
 
 # -- units -------------------------------------------------------------------------------

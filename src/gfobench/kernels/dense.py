@@ -143,7 +143,9 @@ def range_basis(G, U, rtol):
         vtv = 0.0
         for i in range(j, m):
             vtv += v[i] * v[i]
-        for col in range(n):  # M <- (I - 2 v v^T / v^T v) M
+        for col in range(n):  # M <- (I - 2 v v^T / v^T v) M, on the columns still read
+            if used[col]:  # (a pivot's column is never read again: only G and U are)
+                continue
             d = 0.0
             for i in range(j, m):
                 d += v[i] * M[i, col]
@@ -205,15 +207,18 @@ def chol_reg(S, S0, n, rmax):
         dmax = max(dmax, S[j, j])
     if not dmax > 0.0:  # also NaN
         return -1.0
-    S0[:n, :n] = S[:n, :n]
+    for i in range(n):  # (loops, not slices: no broadcasting code in the Newton step)
+        for j in range(n):
+            S0[i, j] = S[i, j]
     reg = 0.0
     while not chol(S, n):
         reg = max(1e2 * reg, 1e-14 * dmax)
         if reg > rmax * dmax:
             return -1.0
-        S[:n, :n] = S0[:n, :n]
-        for j in range(n):
-            S[j, j] += reg
+        for i in range(n):
+            for j in range(n):
+                S[i, j] = S0[i, j]
+            S[i, i] += reg
     return reg
 
 

@@ -206,6 +206,29 @@ def _max_step(model, mu, c, off, A, dn, z, dz):
     return tmax
 
 
+@njit(cache=True, inline="always")
+def _work(k, n, r):
+    """solve's work arrays, zeroed, as views of one allocation: n-vectors z, dz, g, y, a,
+    xt, zt, eb, ew; Z and At (n x r); H_i^-1 at x in Hb, at the trial x in Ht (k x 4 x 4);
+    Hs (4 x 4); S, S0 (r x r); r-vectors rp, nu, dn, nt; col (6)."""
+    W = np.zeros(9 * n + 2 * n * r + 32 * k + 16 + 2 * r * r + 4 * r + 6)
+    o = 9 * n
+    Z = W[o:o + n * r].reshape((n, r))
+    At = W[o + n * r:o + 2 * n * r].reshape((n, r))
+    o += 2 * n * r
+    Hb = W[o:o + 16 * k].reshape((k, 4, 4))
+    Ht = W[o + 16 * k:o + 32 * k].reshape((k, 4, 4))
+    o += 32 * k
+    Hs = W[o:o + 16].reshape((4, 4))
+    S = W[o + 16:o + 16 + r * r].reshape((r, r))
+    S0 = W[o + 16 + r * r:o + 16 + 2 * r * r].reshape((r, r))
+    o += 16 + 2 * r * r
+    return (W[:n], W[n:2 * n], W[2 * n:3 * n], W[3 * n:4 * n], W[4 * n:5 * n],
+            W[5 * n:6 * n], W[6 * n:7 * n], W[7 * n:8 * n], W[8 * n:9 * n], Z, At, Hb, Ht,
+            Hs, S, S0, W[o:o + r], W[o + r:o + 2 * r], W[o + 2 * r:o + 3 * r],
+            W[o + 3 * r:o + 4 * r], W[o + 4 * r:o + 4 * r + 6])
+
+
 @njit(cache=True)
 def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_out,
           info, t_end):
@@ -222,22 +245,22 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
     A, beta, nb, nperp = _reduced(G, b, U, w_out)
     r = A.shape[0]
     info[I_RANK], info[I_ITER], info[I_EVALS], info[I_SEARCH] = r, 0, 0, 0
+    info[I_DEC], info[I_RES], info[I_WARM] = 0.0, 0.0, 0.0  # (set on every return)
     nu_out[:] = 0.0
     if nperp > (1e2 * CERT_RTOL) ** 2 * nb:
         info[I_STATUS] = INFEASIBLE_RANGE
         return
     w_out[:] = 0.0
-    # work arrays, once per call; H_i^-1 at x in Hb, at the trial x in Ht
-    z, dz, g, y, a = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-    xt, zt, Z = np.zeros(n), np.zeros(n), np.zeros((n, r))
-    Hb, Ht, Hs = np.zeros((k, 4, 4)), np.zeros((k, 4, 4)), np.zeros((4, 4))
-    S, S0 = np.zeros((r, r)), np.zeros((r, r))
-    rp, nu, dn, nt, col = np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(r), np.zeros(6)
-    ld = warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb)  # x(nu) in g
+    (z, dz, g, y, a, xt, zt, eb, ew, Z, At, Hb, Ht, Hs, S, S0, rp, nu, dn, nt,
+     col) = _work(k, n, r)
+    ld = warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb, S0)  # x(nu) in g
     info[I_WARM] = 1.0 if ld > -math.inf else 0.0
     tau = 1.0 if info[I_WARM] or not tau0 > 0.0 else min(1.0, tau0)
-    eb = e0.copy()  # the weights (the normal ones where phi is unbounded below)
-    ew = tau * eb  # the weights of the current stage
+    for q in range(n):
+        eb[q] = e0[q]  # the weights (the normal ones where phi is unbounded below)
+        ew[q] = tau * eb[q]  # the weights of the current stage
+        for j in range(r):
+            At[q, j] = A[j, q]  # rows contiguous
     unbounded = False
     if info[I_WARM]:  # centred at the warm nu already (z, Hb; the weights e0 = ew)
         x[:] = g
@@ -249,7 +272,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         return
     status, it, lam2, rpn, bounded = _newton(
         model, mu, c, off, A, beta, nb, eb, ew, tau, ld, x, nu, z, Hb, tol, max_iter, X_rec,
-        t_end, info, (dz, y, a, xt, zt, Ht, Z, S, S0, rp, dn, nt, col))
+        t_end, info, (dz, y, a, xt, zt, Ht, Z, At, S, S0, rp, dn, nt, col))
     if status in (MAX_ITER, STALLED, NOT_PD) and not bounded:  # last chance: the search
         if unit_violation(A, beta, model, mu, c, off, nu, col, y, a) < math.inf:
             info[I_SEARCH] += 1
@@ -267,9 +290,8 @@ def _newton(model, mu, c, off, A, beta, nb, eb, ew, tau, ld, x, nu, z, Hb, tol, 
     the primal KKT step balances x, a certificate (nu / |nu| or the Newton direction, in
     col), the deadline or max_iter.  Returns (status, steps, lambda^2, |A x - beta|,
     bounded: a decrement below BOUNDED was seen, so no certificate exists)."""
-    dz, y, a, xt, zt, Ht, Z, S, S0, rp, dn, nt, col = work
+    dz, y, a, xt, zt, Ht, Z, At, S, S0, rp, dn, nt, col = work
     n = x.shape[0]
-    At = A.T.copy()  # rows contiguous
     gv = dual_value(beta, nu, n, ld)
     status, it, lam2, rpn, searched, bounded = MAX_ITER, 0, math.inf, math.inf, False, False
     while True:
