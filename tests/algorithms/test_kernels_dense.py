@@ -49,3 +49,21 @@ def test_cholesky_solve_and_the_regularized_factor():
     np.testing.assert_allclose(np.tril(L) @ np.tril(L).T, S1 + reg * np.eye(6), atol=1e-12)
     assert not dense.chol(-np.eye(3), 3)
     assert dense.chol_reg(-np.eye(3), np.empty((3, 3)), 3, 1e-6) == -1.0
+
+
+@pytest.mark.parametrize("k, n, r", [(3, 9, 6), (6, 24, 6), (2, 6, 4), (1, 1, 1)])
+def test_kkt_work_arrays_tile_one_allocation_without_overlap(k, n, r):
+    """kkt.solve's work arrays: zeroed, of the documented shapes, and disjoint (each view
+    filled with its own number reads back only that number)."""
+    from gfobench.kernels.kkt_work import work_arrays
+
+    views = work_arrays(k, n, r)
+    shapes = [(n,)] * 9 + [(n, r)] * 2 + [(k, 4, 4)] * 2 + [(4, 4)] + [(r, r)] * 2 + [
+        (r,)] * 4 + [(6,)]
+    assert [v.shape for v in views] == shapes
+    assert all(not v.any() for v in views)
+    for i, v in enumerate(views):
+        v[...] = i + 1
+    assert all((v == i + 1).all() for i, v in enumerate(views))
+    spans = sorted((v.ctypes.data, v.ctypes.data + v.nbytes) for v in views)
+    assert all(a[1] == b[0] for a, b in zip(spans, spans[1:]))  # adjacent: one block

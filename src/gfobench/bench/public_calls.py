@@ -29,7 +29,8 @@ from __future__ import annotations
 import statistics
 import time
 from collections.abc import Callable
-from functools import partial
+from dataclasses import dataclass
+from functools import cache, partial
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
@@ -41,7 +42,8 @@ from threadpoolctl import threadpool_limits
 import gfobench
 from gfobench import GraspController, solve_batch
 from gfobench.algorithms import get
-from gfobench.algorithms.worker.process import context
+from gfobench.algorithms.worker.messages import Elapsed
+from gfobench.algorithms.worker.process import WorkerProcess, WorkerSpec
 from gfobench.bench.config import PUBLIC_ROUNDS
 from gfobench.bench.store.storage import write_json
 from gfobench.kernels import kkt, units
@@ -53,6 +55,7 @@ from gfobench.problems.problem import GraspProblem
 from gfobench.problems.trajectory import Trajectory, trajectory
 
 TOL = 1e-6
+TWIN_LIMIT_S = 60.0  # s for the twin's batch (about 25 ms) before it is given up
 SIX = np.array([(0.3 * (-1) ** i, v) for i, v in enumerate((0.0, 1.2, 2.0, 3.3, 4.1, 5.3))])
 
 
@@ -156,63 +159,65 @@ def batch_problems() -> list[GraspProblem]:
     return [GraspProblem(p.contacts, p.wrench, p.e0, p.name) for p in base * 20]
 
 
-def twin(conn: Connection) -> None:
-    """The second process of the two-process ceiling: one serial ``solve_batch`` of the
-    batch each time it is told (a True), its time sent back; a None ends it."""
-    with threadpool_limits(limits=1):
-        ps = batch_problems()
+@dataclass(frozen=True)
+class TwinBatch:
+    """A worker request (algorithms/worker/): one serial ``solve_batch`` of the batch, its
+    seconds replied; the second process of the two-process ceiling."""
+
+    def serve(self, conn: Connection, solvers: dict) -> None:
+        ps = _twin_problems()
+        t0 = time.perf_counter()
         solve_batch(ps, tol=TOL)
-        conn.send(0.0)  # ready
-        while conn.recv():
-            t0 = time.perf_counter()
-            solve_batch(ps, tol=TOL)
-            conn.send(time.perf_counter() - t0)
+        conn.send(Elapsed(time.perf_counter() - t0))
+
+
+@cache
+def _twin_problems() -> list[GraspProblem]:
+    return batch_problems()
 
 
 def batch(rounds: int, rng) -> dict:
     """The batch against its kernel grasp by grasp, parallel=True against serial, and the
-    host's ceiling for the speed-up: two processes each running the serial batch at once
-    (a twin started here), 2 x serial / that time; all interleaved."""
+    host's ceiling for the speed-up: this process and a twin worker each running the
+    serial batch at once, 2 x serial / that time (left out if the twin does not start);
+    all interleaved."""
     ps = batch_problems()
     kernels = [kernel_of(GraspProblem(p.contacts, p.wrench, p.e0, p.name).prepare())
                for p in ps]  # G computed off the clock
-    ctx = context()
-    here, there = ctx.Pipe()
-    proc = ctx.Process(target=twin, args=(there,), daemon=True)
+    twin = WorkerProcess(WorkerSpec(("maxdet-kkt",), stop_late=False), "twin")
 
     def kernel_all():
         for fn in kernels:
             fn()
 
     def two_processes():  # this process and the twin, each one serial batch, at once
-        here.send(True)
+        twin.send(TwinBatch())
         solve_batch(ps, tol=TOL)
-        here.recv()
+        twin.receive(TWIN_LIMIT_S, TWIN_LIMIT_S)
 
+    calls = {"kernel (one core)": [kernel_all],
+             "solve_batch": [lambda: solve_batch(ps, tol=TOL)],
+             "solve_batch parallel": [lambda: solve_batch(ps, tol=TOL, parallel=True)]}
     try:
-        proc.start()
-        here.recv()  # the twin is warm
-        t = interleaved({"kernel (one core)": [kernel_all],
-                         "solve_batch": [lambda: solve_batch(ps, tol=TOL)],
-                         "solve_batch parallel": [lambda: solve_batch(ps, tol=TOL,
-                                                                      parallel=True)],
-                         "two processes": [two_processes]}, rounds)
+        if not twin.ensure_ready():
+            twin.send(TwinBatch())  # its warm-up
+            if isinstance(twin.receive(TWIN_LIMIT_S, TWIN_LIMIT_S), Elapsed):
+                calls["two processes"] = [two_processes]
+        t = interleaved(calls, rounds)
     finally:
-        if proc.is_alive():
-            here.send(None)
-            proc.join(10.0)
-            proc.kill()
+        twin.stop()
     B = len(ps)
-    ceiling = ratio(t["solve_batch"], t["two processes"], rng)
+    ceiling = {} if "two processes" not in t else {
+        "two-process ceiling": tuple(2.0 * v for v in ratio(t["solve_batch"],
+                                                            t["two processes"], rng)),
+        "parallel / ceiling": tuple(v / 2.0 for v in ratio(t["two processes"],
+                                                           t["solve_batch parallel"], rng))}
     return {"per grasp, kernel us": float(np.median(t["kernel (one core)"])) / B * 1e6,
             "per grasp, solve_batch us": float(np.median(t["solve_batch"])) / B * 1e6,
             "per grasp, parallel us": float(np.median(t["solve_batch parallel"])) / B * 1e6,
             "solve_batch / kernel": ratio(t["solve_batch"], t["kernel (one core)"], rng),
             "parallel speed-up": ratio(t["solve_batch"], t["solve_batch parallel"], rng),
-            "two-process ceiling": tuple(2.0 * v for v in ceiling),
-            "parallel / ceiling": tuple(v / 2.0 for v in ratio(
-                t["two processes"], t["solve_batch parallel"], rng)),
-            "threads": numba.get_num_threads()}
+            "threads": numba.get_num_threads(), **ceiling}
 
 
 PUBLIC_CALLS = "public_calls.json"

@@ -44,6 +44,7 @@ from gfobench.kernels.kkt_dual import (
     unit_violation,
     warm_nu,
 )
+from gfobench.kernels.kkt_work import work_arrays
 
 ALPHA, BETA = 0.01, 0.5  # backtracking (Boyd & Vandenberghe, Alg. 9.2)
 RANK_RTOL = 1e-10  # pivoted-QR diagonal below this (relative) means a dependent row of G
@@ -206,29 +207,6 @@ def _max_step(model, mu, c, off, A, dn, z, dz):
     return tmax
 
 
-@njit(cache=True, inline="always")
-def _work(k, n, r):
-    """solve's work arrays, zeroed, as views of one allocation: n-vectors z, dz, g, y, a,
-    xt, zt, eb, ew; Z and At (n x r); H_i^-1 at x in Hb, at the trial x in Ht (k x 4 x 4);
-    Hs (4 x 4); S, S0 (r x r); r-vectors rp, nu, dn, nt; col (6)."""
-    W = np.zeros(9 * n + 2 * n * r + 32 * k + 16 + 2 * r * r + 4 * r + 6)
-    o = 9 * n
-    Z = W[o:o + n * r].reshape((n, r))
-    At = W[o + n * r:o + 2 * n * r].reshape((n, r))
-    o += 2 * n * r
-    Hb = W[o:o + 16 * k].reshape((k, 4, 4))
-    Ht = W[o + 16 * k:o + 32 * k].reshape((k, 4, 4))
-    o += 32 * k
-    Hs = W[o:o + 16].reshape((4, 4))
-    S = W[o + 16:o + 16 + r * r].reshape((r, r))
-    S0 = W[o + 16 + r * r:o + 16 + 2 * r * r].reshape((r, r))
-    o += 16 + 2 * r * r
-    return (W[:n], W[n:2 * n], W[2 * n:3 * n], W[3 * n:4 * n], W[4 * n:5 * n],
-            W[5 * n:6 * n], W[6 * n:7 * n], W[7 * n:8 * n], W[8 * n:9 * n], Z, At, Hb, Ht,
-            Hs, S, S0, W[o:o + r], W[o + r:o + 2 * r], W[o + 2 * r:o + 3 * r],
-            W[o + 3 * r:o + 4 * r], W[o + 4 * r:o + 4 * r + 6])
-
-
 @njit(cache=True)
 def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_out,
           info, t_end):
@@ -252,7 +230,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         return
     w_out[:] = 0.0
     (z, dz, g, y, a, xt, zt, eb, ew, Z, At, Hb, Ht, Hs, S, S0, rp, nu, dn, nt,
-     col) = _work(k, n, r)
+     col) = work_arrays(k, n, r)
     ld = warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb, S0)  # x(nu) in g
     info[I_WARM] = 1.0 if ld > -math.inf else 0.0
     tau = 1.0 if info[I_WARM] or not tau0 > 0.0 else min(1.0, tau0)

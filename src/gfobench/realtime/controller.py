@@ -33,6 +33,7 @@ from gfobench.problems.problem import GraspProblem, _numbers
 _F64 = np.dtype(np.float64)  # (builtin dtypes are singletons: ``a.dtype is _F64``)
 _I_STATUS, _I_ITER, _I_PHI, _I_VERDICT = kkt.I_STATUS, kkt.I_ITER, kclaims.I_PHI, kclaims.I_VERDICT
 _OPTIMAL, _HOLDS, _STATUS_OPTIMAL = kkt.OPTIMAL, kclaims.HOLDS, Status.OPTIMAL
+_OK = kgrasp.OK
 _FIELD = {kgrasp.BAD_POSITION: "position (finite, |value| <= 1e9 m)",
           kgrasp.BAD_NORMAL: "normal (finite, nonzero)",
           kgrasp.BAD_TANGENT: "tangent (finite, not along the normal)"}
@@ -170,32 +171,23 @@ class GraspController:
             out.append(a)
         return out[0], out[1], out[2]
 
-    def _fast_step(self, t0: float, P: np.ndarray, N: np.ndarray, T: np.ndarray,
-                   wrench: object, out: np.ndarray | None) -> ControlStep:
-        f = wrench
-        if not (type(f) is np.ndarray and f.dtype is _F64 and f.shape == (6,)):
-            f = numeric_array(wrench, "wrench")
-            if f.shape != (6,):
-                raise InvalidProblem(f"wrench must be 6 finite numbers, got {wrench!r:.80}")
-        x, chk, info = self._x, self._chk, self._info
-        if self.x_prev is None:
-            x[:] = 0.0
-        elif self.x_prev is not x:  # a start given from outside (x_prev is x: the last step)
-            x[:] = self.x_prev
-        t_end = math.inf if self.time_limit is None else t0 + self.time_limit
-        forces = self._forces if out is None else out
-        code = step_packed(P, N, T, f, x, self._default_tol, self._default_iter, t_end,
-                           self._fb, self._ib, forces)
+    def _wrench(self, wrench: object) -> np.ndarray:
+        f = numeric_array(wrench, "wrench")
+        if f.shape != (6,):
+            raise InvalidProblem(f"wrench must be 6 finite numbers, got {wrench!r:.80}")
+        return f
+
+    def _judged_step(self, t0: float, code: int, P: np.ndarray, N: np.ndarray,
+                     T: np.ndarray, f: np.ndarray, wrench: object,
+                     forces: np.ndarray) -> ControlStep:
+        """The compiled step's outcome other than optimal-and-holds: a bad-data error, or
+        the claim judged (``maxdet_kkt.judged``)."""
         if code != kgrasp.OK:
             if code == BAD_WRENCH:
                 raise InvalidProblem(f"wrench must be 6 finite numbers, got {wrench!r:.80}")
             raise InvalidProblem(f"contact {int(self._bad[0])}: {_FIELD[code]}")
-        il, it = info.tolist(), int(info[_I_ITER])  # (il: the message's, read later)
-        self._epoch += 1
-        if il[_I_STATUS] == _OPTIMAL and chk[_I_VERDICT] == _HOLDS:  # judged's common case
-            self.x_prev = x
-            return ControlStep(x, forces, _STATUS_OPTIMAL, it, float(chk[_I_PHI]),
-                               time.perf_counter() - t0, "", None, (self, self._epoch, il, None))
+        x, chk, il = self._x, self._chk, self._info.tolist()
+        it = int(il[_I_ITER])
         status, why = judged(int(il[_I_STATUS]), chk, x, self._default_tol,
                              lambda: self.problem(P, N, f, T))
         lazy = (self, self._epoch, il, why)
@@ -235,12 +227,46 @@ class GraspController:
         ``out``: a (k, 4) float array to receive the world-frame forces (else the
         controller's own, overwritten by the next step on the compiled path)."""
         t0 = time.perf_counter()
-        P, N, T = self._arrays(positions, normals, tangents)
-        if out is not None and not (isinstance(out, np.ndarray) and out.shape == (self.k, 4)
-                                    and out.dtype == np.float64):
-            raise InvalidProblem(f"out must be a ({self.k}, 4) float64 array")
-        if self.fast:
-            return self._fast_step(t0, P, N, T, wrench, out)
+        shape = self._shape
+        if (self.fast and out is None and tangents is None and type(positions) is np.ndarray
+                and type(normals) is np.ndarray and type(wrench) is np.ndarray
+                and positions.dtype is _F64 and normals.dtype is _F64
+                and wrench.dtype is _F64 and positions.shape == shape
+                and normals.shape == shape and wrench.shape == (6,)):  # the common call
+            P, N, T, f, forces = positions, normals, self._no_tangents, wrench, self._forces
+        else:
+            P, N, T = self._arrays(positions, normals, tangents)
+            if out is not None and not (isinstance(out, np.ndarray)
+                                        and out.shape == (self.k, 4)
+                                        and out.dtype == np.float64):
+                raise InvalidProblem(f"out must be a ({self.k}, 4) float64 array")
+            if not self.fast:
+                return self._generic_step(t0, P, N, T, wrench, out)
+            f = wrench if (type(wrench) is np.ndarray and wrench.dtype is _F64
+                           and wrench.shape == (6,)) else self._wrench(wrench)
+            forces = self._forces if out is None else out
+        # the compiled path: one call (kernels.control.step_packed), the common outcome
+        # (optimal, the claim's compiled check holds: judged's first case) returned here
+        x, xp, tl = self._x, self.x_prev, self.time_limit
+        if xp is None:
+            x[:] = 0.0
+        elif xp is not x:  # a start given from outside (x_prev is x: the last step)
+            x[:] = xp
+        code = step_packed(P, N, T, f, x, self._default_tol, self._default_iter,
+                           math.inf if tl is None else t0 + tl, self._fb, self._ib, forces)
+        if code == _OK:
+            self._epoch += 1
+            chk, il = self._chk, self._info.tolist()  # (il: the message's, read later)
+            if il[_I_STATUS] == _OPTIMAL and chk[_I_VERDICT] == _HOLDS:
+                self.x_prev = x
+                return ControlStep(x, forces, _STATUS_OPTIMAL, int(il[_I_ITER]),
+                                   float(chk[_I_PHI]), time.perf_counter() - t0, "", None,
+                                   (self, self._epoch, il, None))
+        return self._judged_step(t0, code, P, N, T, f, wrench, forces)
+
+    def _generic_step(self, t0: float, P: np.ndarray, N: np.ndarray, T: np.ndarray,
+                      wrench: object, out: np.ndarray | None) -> ControlStep:
+        """A step of any other algorithm: a GraspProblem and ``Solver.solve``."""
         G = np.empty((6, self.n))
         frames = np.empty((self.k, 3, 3))
         bad = np.zeros(1, dtype=np.int64)

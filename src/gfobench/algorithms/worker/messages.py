@@ -85,7 +85,14 @@ class Done:
     """A fuzz task is finished."""
 
 
-Reply = Ready | Result | Step | Error | Begin | Reference | Row | Done
+@dataclass(frozen=True)
+class Elapsed:
+    """A timed call's seconds (bench/public_calls.py: the twin's serial batch)."""
+
+    seconds: float
+
+
+Reply = Ready | Result | Step | Error | Begin | Reference | Row | Done | Elapsed
 
 
 @dataclass(frozen=True)
