@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from itertools import pairwise
+
 import numpy as np
 import pytest
 
@@ -66,4 +68,4 @@ def test_kkt_work_arrays_tile_one_allocation_without_overlap(k, n, r):
         v[...] = i + 1
     assert all((v == i + 1).all() for i, v in enumerate(views))
     spans = sorted((v.ctypes.data, v.ctypes.data + v.nbytes) for v in views)
-    assert all(a[1] == b[0] for a, b in zip(spans, spans[1:]))  # adjacent: one block
+    assert all(a[1] == b[0] for a, b in pairwise(spans))  # adjacent: one block

@@ -102,3 +102,24 @@ def test_the_batch_table_measures_the_host_ceiling_with_a_twin_process():
         assert 0.0 < lo <= mid <= hi < 4.0, key
     assert res["per grasp, solve_batch us"] > 0.0
     assert not [p for p in mp.active_children() if p.is_alive()]
+
+
+def test_a_lost_twin_reply_leaves_the_ceiling_out_and_keeps_the_rest(monkeypatch):
+    """A twin reply that is not its time (its worker died or hung: ``Lost``) must not turn
+    into a ceiling of 2 (this process's batch timed alone): the ceiling is left out, the
+    batch's other figures stay."""
+    from gfobench.algorithms.base import Status
+    from gfobench.algorithms.worker.messages import Lost
+
+    real, calls = public_calls.WorkerProcess.receive, []
+
+    def receive(self, limit_s, time_limit):
+        reply = real(self, limit_s, time_limit)
+        calls.append(reply)
+        return reply if len(calls) == 1 else Lost(Status.CRASHED, "gone", 0.0)
+
+    monkeypatch.setattr(public_calls.WorkerProcess, "receive", receive)
+    res = public_calls.batch(2, np.random.default_rng(0))
+    assert len(calls) > 1  # the warm-up's reply, then the timed ones
+    assert "two-process ceiling" not in res and "parallel / ceiling" not in res
+    assert res["parallel speed-up"][0] > 0.0 and res["per grasp, solve_batch us"] > 0.0

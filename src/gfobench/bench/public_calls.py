@@ -179,8 +179,8 @@ def _twin_problems() -> list[GraspProblem]:
 def batch(rounds: int, rng) -> dict:
     """The batch against its kernel grasp by grasp, parallel=True against serial, and the
     host's ceiling for the speed-up: this process and a twin worker each running the
-    serial batch at once, 2 x serial / that time (left out if the twin does not start);
-    all interleaved."""
+    serial batch at once, 2 x serial / that time (left out if the twin does not start or
+    a reply of it is lost); all interleaved."""
     ps = batch_problems()
     kernels = [kernel_of(GraspProblem(p.contacts, p.wrench, p.e0, p.name).prepare())
                for p in ps]  # G computed off the clock
@@ -190,10 +190,14 @@ def batch(rounds: int, rng) -> dict:
         for fn in kernels:
             fn()
 
+    lost: list[object] = []  # a reply that was not the twin's time: no ceiling
+
     def two_processes():  # this process and the twin, each one serial batch, at once
         twin.send(TwinBatch())
         solve_batch(ps, tol=TOL)
-        twin.receive(TWIN_LIMIT_S, TWIN_LIMIT_S)
+        reply = twin.receive(TWIN_LIMIT_S, TWIN_LIMIT_S)
+        if not isinstance(reply, Elapsed):
+            lost.append(reply)
 
     calls = {"kernel (one core)": [kernel_all],
              "solve_batch": [lambda: solve_batch(ps, tol=TOL)],
@@ -207,7 +211,7 @@ def batch(rounds: int, rng) -> dict:
     finally:
         twin.stop()
     B = len(ps)
-    ceiling = {} if "two processes" not in t else {
+    ceiling = {} if "two processes" not in t or lost else {
         "two-process ceiling": tuple(2.0 * v for v in ratio(t["solve_batch"],
                                                             t["two processes"], rng)),
         "parallel / ceiling": tuple(v / 2.0 for v in ratio(t["two processes"],
