@@ -126,7 +126,8 @@ def test_a_pass_cut_at_its_cap_resumes_in_the_same_worker(tmp_path):
 
 def test_a_run_starts_each_algorithms_worker_once(tmp_path, monkeypatch):
     """Every algorithm in one worker for the whole run: the interleaved grid, then the
-    interleaved trajectory passes."""
+    interleaved trajectory passes; and one twin for the public calls' two-process
+    ceiling (bench/public_calls.py)."""
     from collections import Counter
 
     from gfobench.algorithms.worker import process as worker
@@ -147,7 +148,7 @@ def test_a_run_starts_each_algorithms_worker_once(tmp_path, monkeypatch):
                     algorithms=algs, repeat=1, settings=("mid",), trajectory_cap_s=0.3,
                     quick=True)
     summary = run(cfg)
-    assert starts == Counter({a: 1 for a in algs})
+    assert starts == Counter({**{a: 1 for a in algs}, "twin": 1})
     assert summary.rows > 0 and summary.trajectory_rows > 0
     steps = storage.read_table(tmp_path, TRAJECTORY)
     assert set(steps["algorithm"]) == set(algs)

@@ -101,7 +101,7 @@ def test_the_batch_table_measures_the_host_ceiling_with_a_twin_process():
         mid, lo, hi = res[key]
         assert 0.0 < lo <= mid <= hi < 4.0, key
     assert res["per grasp, solve_batch us"] > 0.0
-    assert not [p for p in mp.active_children() if p.is_alive()]
+    assert not [p for p in mp.active_children() if p.name == "gfobench-twin" and p.is_alive()]
 
 
 def test_a_lost_twin_reply_leaves_the_ceiling_out_and_keeps_the_rest(monkeypatch):

@@ -69,7 +69,8 @@ ROOT = HERE.parent  # the gfobench package
 COMPILE_S = {"nullspace": 14.0, "ascent": 6.0, "rank": 3.0, "kkt": 30.0, "kkt_dual": 5.0,
              "farkas": 4.0, "bhm": 12.0, "bhm_full": 6.0, "bhm_gaps": 4.0, "claims": 3.0,
              "control": 45.0, "grasp": 3.0, "cones": 2.0, "dense": 2.0, "shifted": 2.0,
-             "units": 1.0, "clock": 0.5, "dual_start": 2.0}
+             "units": 1.0, "clock": 0.5, "dual_start": 2.0,
+             "kkt_work": 0.5}  # (inlined into kkt.solve: its time is in kkt's)
 _state: dict = {"told": False, "expect": None}
 
 
