@@ -172,6 +172,9 @@ class GraspController:
         return out[0], out[1], out[2]
 
     def _wrench(self, wrench: object) -> np.ndarray:
+        """The wrench as a float64 6-vector (as given when it is one), checked."""
+        if type(wrench) is np.ndarray and wrench.dtype is _F64 and wrench.shape == (6,):
+            return wrench
         f = numeric_array(wrench, "wrench")
         if f.shape != (6,):
             raise InvalidProblem(f"wrench must be 6 finite numbers, got {wrench!r:.80}")
@@ -242,8 +245,7 @@ class GraspController:
                 raise InvalidProblem(f"out must be a ({self.k}, 4) float64 array")
             if not self.fast:
                 return self._generic_step(t0, P, N, T, wrench, out)
-            f = wrench if (type(wrench) is np.ndarray and wrench.dtype is _F64
-                           and wrench.shape == (6,)) else self._wrench(wrench)
+            f = self._wrench(wrench)
             forces = self._forces if out is None else out
         # the compiled path: one call (kernels.control.step_packed), the common outcome
         # (optimal, the claim's compiled check holds: judged's first case) returned here
