@@ -70,7 +70,7 @@ COMPILE_S = {"nullspace": 14.0, "ascent": 6.0, "rank": 3.0, "kkt": 30.0, "kkt_du
              "farkas": 4.0, "bhm": 12.0, "bhm_full": 6.0, "bhm_gaps": 4.0, "claims": 3.0,
              "control": 45.0, "grasp": 3.0, "cones": 2.0, "dense": 2.0, "shifted": 2.0,
              "units": 1.0, "clock": 0.5, "dual_start": 2.0,
-             "kkt_work": 0.5}  # (inlined into kkt.solve: its time is in kkt's)
+             "kkt_work": 0.5, "kkt_step": 0.5}  # (inlined into kkt.solve: their time is kkt's)
 _state: dict = {"told": False, "expect": None}
 
 

@@ -24,6 +24,18 @@ def dot(a, b, n):
     return s
 
 
+@njit(cache=True, inline="always")
+def col_dot(A, v, q, s):
+    """s + A[0, q] v[0] + A[1, q] v[1] + ... in that order (column q of A against v):
+    unrolled for A of 6 rows, kkt.solve's common case (the same sums, the same bits)."""
+    if A.shape[0] == 6:
+        return (((((s + A[0, q] * v[0]) + A[1, q] * v[1]) + A[2, q] * v[2])
+                 + A[3, q] * v[3]) + A[4, q] * v[4]) + A[5, q] * v[5]
+    for j in range(A.shape[0]):
+        s += A[j, q] * v[j]
+    return s
+
+
 @njit(cache=True)
 def _affine_minimizer(K, S, ns, A, beta):
     """Weights beta (sum 1) of the point of least norm in the affine hull of the points S

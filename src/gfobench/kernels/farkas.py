@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 
 from gfobench.kernels import cones
-from gfobench.kernels.dense import chol_reg, chol_solve
+from gfobench.kernels.dense import chol_reg, chol_solve, col_dot
 
 MAX_STEPS = 60  # Newton steps of the search, over all barrier stages
 BETA_RTOL = 1e-10  # a certificate needs beta.w < -BETA_RTOL |beta|.|w|
@@ -41,10 +41,7 @@ def violation(A, beta, model, mu, c, off, w, y, a, enough):
     for i in range(model.shape[0]):
         o, o1 = off[i], off[i + 1]
         for q in range(o, o1):  # the sums of A^T w in the same order as ever (j = 0, 1, ...)
-            s = 0.0
-            for j in range(r):
-                s += A[j, q] * w[j]
-            y[q] = s
+            y[q] = col_dot(A, w, q, 0.0)
         slack = cones.dual_slack_at(model[i], mu[i], c[i], y, o)
         if slack >= 0.0:  # -slack / scale <= 0 <= tol: left out (the maximum is > 0 or
             continue  # every contact passes, and either way the answer is the same)

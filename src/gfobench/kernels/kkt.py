@@ -35,7 +35,7 @@ from numba import njit
 
 from gfobench.kernels import cones, farkas
 from gfobench.kernels.clock import monotonic
-from gfobench.kernels.dense import chol_reg, chol_solve, range_basis
+from gfobench.kernels.dense import chol_solve, col_dot, range_basis
 from gfobench.kernels.kkt_dual import (
     AUX_TRIGGER,
     center,
@@ -44,6 +44,7 @@ from gfobench.kernels.kkt_dual import (
     unit_violation,
     warm_nu,
 )
+from gfobench.kernels.kkt_step import direction, schur
 from gfobench.kernels.kkt_work import work_arrays
 
 ALPHA, BETA = 0.01, 0.5  # backtracking (Boyd & Vandenberghe, Alg. 9.2)
@@ -149,59 +150,12 @@ def _balance(model, mu, c, off, A, beta, Z, dn, nu, x, xt, rpn, nb, xn):
 
 
 @njit(cache=True, inline="always")
-def _schur(off, Hb, At, x, beta, Z, S, rp):
-    """Z = H^-1 A^T blockwise, S = A Z (its lower triangle: all that chol reads),
-    rp = A x - beta (the dual gradient); returns (|rp|, |x|^2)."""
-    n, r = Z.shape
-    S[:, :] = 0.0
-    for j in range(r):
-        rp[j] = -beta[j]
-    for i in range(off.shape[0] - 1):
-        o, o1 = off[i], off[i + 1]
-        for q in range(o, o1):
-            Z[q, :] = 0.0
-            for l in range(o, o1):
-                h = Hb[i, q - o, l - o]
-                for j in range(r):
-                    Z[q, j] += h * At[l, j]
-    for q in range(n):
-        for j in range(r):
-            rp[j] += At[q, j] * x[q]
-            for l in range(j + 1):
-                S[j, l] += At[q, j] * Z[q, l]
-    rpn, xn = 0.0, 0.0
-    for j in range(r):
-        rpn += rp[j] * rp[j]
-    for q in range(n):
-        xn += x[q] * x[q]
-    return math.sqrt(rpn), xn
-
-
-@njit(cache=True, inline="always")
-def _direction(S, S0, rp, dn, lam2):
-    """The Newton step dn = S^-1 rp (S regularized where x(nu) degenerates) and
-    lambda^2 = rp.dn; returns (reg, lambda^2): reg < 0 (lambda^2 as given) or lambda^2 not
-    >= 0 when S is not positive definite."""
-    r = rp.shape[0]
-    reg = chol_reg(S, S0, r, 1e-6)
-    if reg < 0.0:
-        return reg, lam2
-    chol_solve(S, r, rp, dn)
-    lam2 = 0.0
-    for j in range(r):
-        lam2 += rp[j] * dn[j]
-    return reg, lam2
-
-
-@njit(cache=True, inline="always")
 def _max_step(model, mu, c, off, A, dn, z, dz):
     """The largest t with z + t dz (dz = A^T dn) in the closed dual cones (inf: none)."""
-    r, n = A.shape
+    n = A.shape[1]
     tmax = math.inf
-    dz[:] = 0.0
-    for j in range(r):
-        for q in range(n):
-            dz[q] += A[j, q] * dn[j]
+    for q in range(n):
+        dz[q] = col_dot(A, dn, q, 0.0)
     for i in range(model.shape[0]):
         tmax = min(tmax, cones.dual_max_step_at(model[i], mu[i], c[i], z, dz, off[i]))
     return tmax
@@ -284,8 +238,8 @@ def _newton(model, mu, c, off, A, beta, nb, eb, ew, tau, ld, x, nu, z, Hb, tol, 
                 info[I_SEARCH] += 1
                 if farkas.search(A, beta, model, mu, c, off, col[:A.shape[0]], CERT_RTOL):
                     return INFEASIBLE_CONE, it, lam2, rpn, bounded
-        rpn, xn = _schur(off, Hb, At, x, beta, Z, S, rp)
-        reg, lam2 = _direction(S, S0, rp, dn, lam2)
+        rpn, xn = schur(off, Hb, At, x, beta, Z, S, rp)
+        reg, lam2 = direction(S, S0, rp, dn, lam2)
         if reg < 0.0 or not lam2 >= 0.0:
             return NOT_PD, it, lam2, rpn, bounded
         bounded = bounded or (reg == 0.0 and lam2 < BOUNDED ** 2)

@@ -10,7 +10,7 @@ import math
 from numba import njit
 
 from gfobench.kernels import cones, dual_start, farkas
-from gfobench.kernels.dense import chol, chol_solve
+from gfobench.kernels.dense import chol, chol_solve, col_dot
 
 AUX_TRIGGER = 1e-4  # nu / |nu| this close to a certificate: run farkas.search once
 
@@ -19,11 +19,9 @@ AUX_TRIGGER = 1e-4  # nu / |nu| this close to a certificate: run farkas.search o
 def center(model, mu, c, off, e0, A, nu, z, x, Hb):
     """z = e0 + A^T nu, x = x(nu) and the blocks H_i^-1 at x into Hb (cones.x_of_z_hess_inv
     per contact); returns log det Q(x), -inf when z is outside the open dual cone."""
-    r, n = A.shape
-    z[:n] = e0[:n]
-    for j in range(r):  # row by row (contiguous): the same sums, in the same order
-        for q in range(n):
-            z[q] += A[j, q] * nu[j]
+    n = A.shape[1]
+    for q in range(n):
+        z[q] = col_dot(A, nu, q, e0[q])
     ld = 0.0
     for i in range(model.shape[0]):
         li = cones.x_of_z_hess_inv(model[i], mu[i], c[i], z, x, off[i], Hb, i)
