@@ -69,3 +69,25 @@ def test_kkt_work_arrays_tile_one_allocation_without_overlap(k, n, r):
     assert all((v == i + 1).all() for i, v in enumerate(views))
     spans = sorted((v.ctypes.data, v.ctypes.data + v.nbytes) for v in views)
     assert all(a[1] == b[0] for a, b in pairwise(spans))  # adjacent: one block
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_chol_of_six_with_constant_bounds_is_the_general_loop_bit_for_bit(seed):
+    """chol and chol_solve run their loops with n = 6 as a constant (unrolled); the
+    general loops (``_chol``, ``_chol_solve`` called with n at run time) give the same
+    bits, and both solve the system numpy solves."""
+    rng = np.random.default_rng(seed)
+    M = rng.standard_normal((6, 6)) * 10.0 ** rng.uniform(-4, 4, 6)
+    H = M @ M.T + 1e-8 * np.eye(6)
+    b = rng.standard_normal(6)
+    L6, Ln = H.copy(), H.copy()
+    assert dense.chol(L6, 6) and dense._chol(Ln, 6)
+    assert L6.tobytes() == Ln.tobytes()
+    x6, xn = np.empty(6), np.empty(6)
+    dense.chol_solve(L6, 6, b, x6)
+    dense._chol_solve(Ln, 6, b, xn)
+    assert x6.tobytes() == xn.tobytes()
+    assert np.allclose(H @ x6, b, rtol=1e-6, atol=1e-6 * np.abs(H).max() * np.abs(x6).max())
+    bad = H.copy()
+    bad[3, 3] = -1.0
+    assert not dense.chol(bad, 6)

@@ -177,6 +177,12 @@ def range_basis(G, U, rtol):
 @njit(cache=True)
 def chol(H, n):
     """In-place Cholesky of H[:n, :n] (lower); False if not positive definite."""
+    return _chol(H, 6) if n == 6 else _chol(H, n)  # 6: the loops' bounds as constants
+
+
+@njit(cache=True, inline="always")
+def _chol(H, n):
+    """``chol``'s loops (inlined with n a constant, they unroll: the same sums)."""
     for j in range(n):
         d = H[j, j]
         for l in range(j):
@@ -197,6 +203,15 @@ def chol(H, n):
 def chol_solve(L, n, b, out):
     """out = (L L^T)^-1 b for the factor of ``chol`` (b, out may alias): forward, then a
     column-oriented back substitution (the rows of L, contiguous)."""
+    if n == 6:  # the loops' bounds as constants
+        _chol_solve(L, 6, b, out)
+    else:
+        _chol_solve(L, n, b, out)
+
+
+@njit(cache=True, inline="always")
+def _chol_solve(L, n, b, out):
+    """``chol_solve``'s loops (inlined with n a constant, they unroll: the same sums)."""
     for i in range(n):
         s = b[i]
         for l in range(i):
