@@ -91,3 +91,12 @@ def test_chol_of_six_with_constant_bounds_is_the_general_loop_bit_for_bit(seed):
     bad = H.copy()
     bad[3, 3] = -1.0
     assert not dense.chol(bad, 6)
+
+
+@pytest.mark.parametrize("G", grasp_maps())
+def test_range_basis_of_six_rows_with_constant_bounds_is_the_general_loop(G):
+    """range_basis runs G's 6 rows as a constant (unrolled); the general loops
+    (``_range_basis`` with m at run time) give the same rank and bits."""
+    U6, Um = np.empty((6, 6)), np.empty((6, 6))
+    assert dense.range_basis(G, U6, 1e-10) == dense._range_basis(G, Um, 1e-10, 6)
+    assert U6.tobytes() == Um.tobytes()

@@ -125,7 +125,15 @@ def min_norm_weights(K, p, lam, S, A, beta, Klam):
 def range_basis(G, U, rtol):
     """Orthogonal U (6 x 6) with range(G) = span U[:, :r]; returns r (Householder QR of G
     with column pivoting, stopping at a diagonal <= rtol times the first)."""
-    m, n = G.shape
+    m = G.shape[0]
+    return _range_basis(G, U, rtol, 6) if m == 6 else _range_basis(G, U, rtol, m)
+
+
+@njit(cache=True, inline="always")
+def _range_basis(G, U, rtol, m):
+    """``range_basis`` with G's m rows (inlined with m = 6 a constant: the loops unroll,
+    the same sums)."""
+    n = G.shape[1]
     M = G.copy()
     used = np.zeros(n, np.bool_)
     v = np.empty(m)

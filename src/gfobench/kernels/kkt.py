@@ -71,13 +71,18 @@ def _reduced(G, b, U, w_out):
     """A = U_r^T G, beta = U_r^T b: the r independent rows of the balance (pivoted QR);
     w_out = -(b's part outside range G).  Returns (A, beta, |b|^2, |that part|^2)."""
     r, n = range_basis(G, U, RANK_RTOL), G.shape[1]
-    A = np.zeros((r, n))
-    beta = np.zeros(r)
-    for j in range(r):
+    A = np.empty((r, n))
+    beta = np.empty(r)
+    for j in range(r):  # each sum from 0, i = 0, ..., 5 (scalar accumulators)
+        s = 0.0
         for i in range(6):
-            beta[j] += U[i, j] * b[i]
-            for q in range(n):
-                A[j, q] += U[i, j] * G[i, q]
+            s += U[i, j] * b[i]
+        beta[j] = s
+        for q in range(n):
+            s = 0.0
+            for i in range(6):
+                s += U[i, j] * G[i, q]
+            A[j, q] = s
     nb, nperp = 0.0, 0.0
     for i in range(6):
         p = b[i]
