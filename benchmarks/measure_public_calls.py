@@ -12,15 +12,21 @@ import sys
 from gfobench.bench.public_calls import measure
 
 
+def _print(name: str, row: dict) -> None:
+    print(f"## {name}")
+    for key, v in row.items():
+        if isinstance(v, dict):  # a solve's back-to-back table
+            _print(f"{name}, {key}", v)
+        elif isinstance(v, (tuple, list)):
+            print(f"  {key:28s} {v[0]:8.3f}  [{v[1]:.3f}, {v[2]:.3f}]")
+        else:
+            print(f"  {key:28s} {v:10.2f}")
+
+
 def main(rounds: int = 30, out: str | None = None) -> None:
     res = measure(rounds)
     for name, row in res["tables"].items():
-        print(f"## {name}")
-        for key, v in row.items():
-            if isinstance(v, (tuple, list)):
-                print(f"  {key:28s} {v[0]:8.3f}  [{v[1]:.3f}, {v[2]:.3f}]")
-            else:
-                print(f"  {key:28s} {v:10.2f}")
+        _print(name, row)
     if out:
         with open(out, "w") as fh:
             json.dump(res, fh, indent=1)

@@ -20,6 +20,9 @@ def _tables() -> dict:
              "kernel (A/A)": 25.5, "cvxpy-clarabel": 8000.0, "A/A": [1.01, 0.98, 1.03],
              "wall / kernel": RATIO, "cvxpy / gfobench.solve": [200.0, 190.0, 210.0],
              "newton steps (median)": 7}
+    solve["back-to-back"] = {**solve, "gfobench.solve": 30.0, "kernel": 20.0,
+                             "wall / kernel": [1.25, 1.2, 1.3],
+                             "cvxpy / gfobench.solve": [260.0, 250.0, 270.0]}
     step = {"step median": 16.0, "step p99": 40.0, "kernel median": 11.0,
             "wall / kernel": RATIO, "newton steps (median)": 0.0,
             "cvxpy solve / step median": 500.0, "cvxpy solve / step p99": 200.0}
@@ -49,6 +52,9 @@ def test_the_provenance_names_every_command_and_commit(tmp_path):
     for want in ("gfobench run --out X", "abcdef1234", "20 min", "scripts/fuzz.py -n 7",
                  "1234567890", "bash .ci/run", "10.0 min", "1.50 [1.40, 1.60]",
                  "200 [190, 210]x faster", "1.65 [1.60, 1.70]x on 2 threads",
+                 "| `gfobench.solve`, 3 PCWF (cold start, back-to-back) | 30.0 | 20.0 | 10.0 | "
+                 "1.25 [1.20, 1.30] | 260 [250, 270]x faster |",
+                 "| `gfobench.solve`, 6 SFCE (cold start, after other calls) | 40.0 | 25.0 |",
                  "two processes at once: 1.80 [1.70, 1.90]x", "ceiling 0.92 [0.90, 0.95]"):
         assert want in text, want
     assert provenance.render(tmp_path / "missing").startswith("# Where")  # nothing stored
@@ -62,8 +68,15 @@ def test_the_public_calls_section_reads_the_stored_tables(tmp_path):
     (tmp_path / "public_calls.json").write_text(json.dumps(
         {"rounds": 5, "tol": 1e-6, "tables": t}))
     text = public_calls_section(tmp_path)
-    assert ("| 3 PCWF solve | 40.0 | 39.0 | 25.0 | 15.0 | 1.50 [1.40, 1.60] | 8.00 | "
-            "200 [190, 210]") in text  # wall, reused, kernel, harness = wall - kernel
+    assert ("| 3 PCWF | after other calls | 40.0 | 39.0 | 25.0 | 15.0 | 1.50 [1.40, 1.60] | "
+            "8.00 | 200 [190, 210] | 7 |") in text  # wall, reused, kernel, harness
+    assert "| 6 SFCE | back-to-back | 30.0 | 39.0 | 20.0 | 10.0 | 1.25 [1.20, 1.30] |" in text
+    for k in ("3 PCWF solve", "6 SFCE solve"):  # a run from before the back-to-back timing
+        t[k].pop("back-to-back", None)
+    (tmp_path / "public_calls.json").write_text(json.dumps({"rounds": 5, "tol": 1e-6,
+                                                            "tables": t}))
+    assert "back-to-back |" not in public_calls_section(tmp_path)
+    assert "(cold start, back-to-back)" not in provenance.render(tmp_path)
     assert "| 1.65 [1.60, 1.70] | 2 | 1.80 [1.70, 1.90] | 0.92 [0.90, 0.95] |" in text
     del t["batch 1000 x 3"]["two-process ceiling"]  # a run from before the ceiling
     (tmp_path / "public_calls.json").write_text(json.dumps({"rounds": 5, "tol": 1e-6,
@@ -80,6 +93,19 @@ def test_the_interleaving_order_is_fresh_for_every_call():
     pairs = Counter(zip(seen[::4], seen[1::4], strict=True))
     assert all(times[n].shape == (40, 3) for n in "abcd")
     assert len({a for a, _ in pairs}) == 4 and len(pairs) >= 10  # every name leads
+
+
+def test_back_to_back_times_each_call_on_all_its_inputs_in_a_row():
+    """Every round runs one name's calls consecutively, the names in a fresh order."""
+    seen: list[str] = []
+    calls = {n: [lambda n=n: seen.append(n)] * 3 for n in "abcd"}
+    times = public_calls.interleaved(calls, rounds=30, back_to_back=True)
+    seen = seen[4 * 3:]
+    rounds = [seen[i:i + 12] for i in range(0, len(seen), 12)]
+    assert all(times[n].shape == (30, 3) for n in "abcd") and len(rounds) == 30
+    for r in rounds:
+        assert all(r[i] == r[i - i % 3] for i in range(12))  # runs of three
+    assert len({"".join(r[::3]) for r in rounds}) >= 10  # the order changes
 
 
 def test_the_ratio_interval_covers_its_median():

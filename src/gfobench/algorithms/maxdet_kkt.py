@@ -129,7 +129,7 @@ class MaxDetKKT(Solver):
     def __init__(self, **options: Any) -> None:
         super().__init__(**options)
         #: every field of an ``optimal`` result but the per-solve ones (``solve``'s template)
-        self._optimal = self._result(Status.OPTIMAL, None, self.default_tol).__dict__
+        self._optimal = self._result(Status.OPTIMAL, None, self.default_tol).template()
 
     def setup(self, problem: GraspProblem) -> Flat:
         return self.cached_offline(problem, flatten)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field, fields
 from enum import StrEnum
 from typing import Any
 
@@ -137,13 +137,20 @@ class SolveResult:
 
     @classmethod
     def from_fields(cls, fields: dict[str, Any]) -> SolveResult:
-        """The result whose instance dictionary is ``fields``: every field by name (the
-        message as ``_message``, a str or Text), e.g. a copy of a template result's
-        ``__dict__`` with the per-solve fields replaced.  The real-time paths' constructor:
-        no per-field defaults to fill in, a fifth of ``__init__``'s cost."""
+        """The result whose instance dictionary is ``fields``: the fields by name (the
+        message as ``_message``, a str or Text; a field left out reads its class default,
+        which ``template`` leaves out), e.g. a template with the per-solve fields added.
+        The real-time paths' constructor: no per-field defaults to fill in, a fifth of
+        ``__init__``'s cost."""
         r = cls.__new__(cls)
         r.__dict__ = fields
         return r
+
+    def template(self) -> dict[str, Any]:
+        """This result's instance fields but those equal to their class default (a
+        ``from_fields`` template: fewer entries to copy per solve)."""
+        return {k: v for k, v in self.__dict__.items()
+                if not (k in _CLASS_DEFAULTS and _same(_CLASS_DEFAULTS[k], v))}
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
@@ -160,4 +167,12 @@ class SolveResult:
         feasibility-only method."""
         return self.status in (Status.OPTIMAL, Status.FEASIBLE)
 
+
+#: the fields whose default is a class attribute (what an instance without them reads)
+_CLASS_DEFAULTS = {f.name: f.default for f in fields(SolveResult)
+                   if f.default is not MISSING and f.name != "message"}
+
+
+def _same(a: Any, b: Any) -> bool:
+    return a is b or (type(a) is type(b) and not isinstance(a, float) and a == b)
 

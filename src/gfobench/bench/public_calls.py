@@ -11,7 +11,11 @@ harness's check); "kernel (A/A)" times the same kernel again under a second name
 ratio to "kernel" is the run's noise floor.  A ratio is the median over rounds of the
 ratio of the per-round medians, with a 95 % bootstrap interval over rounds.  The yardstick
 is ``cvxpy-clarabel`` through one reused solver on the same grasps, interleaved with the
-rest; the controller's ratios divide that solve time by the step's median and p99.
+rest; the controller's ratios divide its back-to-back solve time by the step's median and
+p99.  The solves are timed twice: after other calls (each call interleaved with the other
+four: after a cvxpy call, whose milliseconds of Python evict the caches, a 3-finger kernel
+takes twice as long, measured) and back-to-back (each call on the 12 grasps in a row, as a
+loop of solves or a user's ``perf_counter`` loop runs it; rounds in a fresh order).
 
 Grasps: 3 PCWF fingers and 6 SFCE fingers on the random set's geometry
 (``generate("random", ..., fingers=(k,))``, contact models replaced, mu 0.5, mu_t 0.02 m);
@@ -78,11 +82,13 @@ def kernel_of(p: GraspProblem) -> Callable[[], object]:
     return call
 
 
-def interleaved(calls: dict[str, list[Callable[[], object]]], rounds: int
-                ) -> dict[str, np.ndarray]:
+def interleaved(calls: dict[str, list[Callable[[], object]]], rounds: int,
+                back_to_back: bool = False) -> dict[str, np.ndarray]:
     """times[name][round, j]: call j of ``name`` in each round, the names in a fresh random
     order for every (round, j): a fixed rotation would put one name always after another
-    (its caches warm) and bias an A/A pair."""
+    (its caches warm) and bias an A/A pair.  ``back_to_back``: each round times every name
+    on all its j in a row (as a loop of calls runs it), the names in a fresh random order
+    for every round."""
     names = list(calls)
     rng = np.random.default_rng(1)
     for fns in calls.values():
@@ -91,12 +97,13 @@ def interleaved(calls: dict[str, list[Callable[[], object]]], rounds: int
     m = len(next(iter(calls.values())))
     times = {name: np.empty((rounds, m)) for name in names}
     for r in range(rounds):
-        for j in range(m):
-            for name in rng.permutation(names):
-                fn = calls[name][j]
-                t0 = time.perf_counter()
-                fn()
-                times[name][r, j] = time.perf_counter() - t0
+        order = [(name, j) for name in rng.permutation(names) for j in range(m)] \
+            if back_to_back else [(name, j) for j in range(m) for name in rng.permutation(names)]
+        for name, j in order:
+            fn = calls[name][j]
+            t0 = time.perf_counter()
+            fn()
+            times[name][r, j] = time.perf_counter() - t0
     return times
 
 
@@ -108,22 +115,30 @@ def ratio(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> tuple[float
 
 
 def solves(k: int, model: str, rounds: int, rng) -> dict:
+    """The cold solves' table twice: "after other calls" (every call interleaved with the
+    other four, cvxpy's 3-8 ms of Python among them: the caches cold) at the top level,
+    and "back-to-back" (each call on the 12 grasps in a row, as a loop of solves runs)."""
     ps = [with_model(p, model).prepare() for p in generate("random", 12, 1, fingers=(k,))]
     reused = get("maxdet-kkt")
     cvx = get("cvxpy-clarabel")
-    t = interleaved({
+    calls: dict[str, list[Callable[[], object]]] = {
         "kernel": [kernel_of(p) for p in ps],
         "kernel (A/A)": [kernel_of(p) for p in ps],
         "gfobench.solve": [partial(gfobench.solve, p, tol=TOL) for p in ps],
         "Solver.solve": [partial(reused.solve, p, tol=TOL) for p in ps],
         "cvxpy-clarabel": [partial(cvx.solve, p, tol=TOL) for p in ps],
-    }, rounds)
+    }
     steps = [reused.solve(p, tol=TOL).iterations for p in ps]
+    return {**_solve_stats(interleaved(calls, rounds), rng),
+            "newton steps (median)": statistics.median(steps),
+            "back-to-back": _solve_stats(interleaved(calls, rounds, back_to_back=True), rng)}
+
+
+def _solve_stats(t: dict[str, np.ndarray], rng) -> dict[str, Any]:
     out: dict[str, Any] = {name: float(np.median(v)) * 1e6 for name, v in t.items()}
     out["A/A"] = ratio(t["kernel (A/A)"], t["kernel"], rng)
     out["wall / kernel"] = ratio(t["gfobench.solve"], t["kernel"], rng)
     out["cvxpy / gfobench.solve"] = ratio(t["cvxpy-clarabel"], t["gfobench.solve"], rng)
-    out["newton steps (median)"] = statistics.median(steps)
     return out
 
 
@@ -238,8 +253,9 @@ def measure(rounds: int = PUBLIC_ROUNDS) -> dict:
                "6 SFCE step": controller(6, max(3, rounds // 6), rng),
                "batch 1000 x 3": batch(max(3, rounds // 6), rng)}
     for s, k in (("3 PCWF step", "3 PCWF solve"), ("6 SFCE step", "6 SFCE solve")):
-        res[s]["cvxpy solve / step median"] = res[k]["cvxpy-clarabel"] / res[s]["step median"]
-        res[s]["cvxpy solve / step p99"] = res[k]["cvxpy-clarabel"] / res[s]["step p99"]
+        cvx = res[k]["back-to-back"]["cvxpy-clarabel"]  # a loop of solves, as steps run
+        res[s]["cvxpy solve / step median"] = cvx / res[s]["step median"]
+        res[s]["cvxpy solve / step p99"] = cvx / res[s]["step p99"]
     return {"rounds": rounds, "tol": TOL, "tables": res}
 
 

@@ -8,6 +8,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from gfobench.report.public_calls import load as load_public_calls
+from gfobench.report.public_calls import summary_lines
+
 README = "README.md"
 
 
@@ -45,59 +48,15 @@ def _run_section(out: Path, noise: str = "") -> list[str]:
             *([noise] if noise else []), ""]
 
 
-def _ratio(r: list[float]) -> str:
-    return f"{r[0]:.0f} [{r[1]:.0f}, {r[2]:.0f}]"
-
-
 def _public_section(out: Path) -> list[str]:
-    data = _json(out / "public_calls.json")
+    data = load_public_calls(out)
     if not data:
         return []
-    t = data["tables"]
-    lines = ["## The public calls on the user's clock (from `public_calls.json`)", "",
-             "| call | wall clock [us] | kernel [us] | harness [us] | wall / kernel [95 %] "
-             "| vs cvxpy-clarabel |",
-             "|---|---|---|---|---|---|"]
-    for k in ("3 PCWF solve", "6 SFCE solve"):
-        r = t[k]
-        w = r["wall / kernel"]
-        lines.append(f"| `gfobench.solve`, {k} (cold) | {r['gfobench.solve']:.1f} | "
-                     f"{r['kernel']:.1f} | {r['gfobench.solve'] - r['kernel']:.1f} | "
-                     f"{w[0]:.2f} [{w[1]:.2f}, {w[2]:.2f}] | "
-                     f"{_ratio(r['cvxpy / gfobench.solve'])}x faster |")
-    for k in ("3 PCWF step", "6 SFCE step"):
-        r = t[k]
-        w = r["wall / kernel"]
-        lines.append(f"| `GraspController.step`, {k} (median / p99) | {r['step median']:.1f} "
-                     f"/ {r['step p99']:.1f} | {r['kernel median']:.1f} | "
-                     f"{r['step median'] - r['kernel median']:.1f} | {w[0]:.2f} "
-                     f"[{w[1]:.2f}, {w[2]:.2f}] | cvxpy solve / median "
-                     f"{r['cvxpy solve / step median']:.0f}, / p99 "
-                     f"{r['cvxpy solve / step p99']:.0f} |")
-    b = t["batch 1000 x 3"]
-    w, sp = b["solve_batch / kernel"], b["parallel speed-up"]
-    lines += [f"| `solve_batch`, 1,000 x 3 fingers, per grasp | "
-              f"{b['per grasp, solve_batch us']:.1f} | {b['per grasp, kernel us']:.1f} | "
-              f"{b['per grasp, solve_batch us'] - b['per grasp, kernel us']:.1f} | "
-              f"{w[0]:.2f} [{w[1]:.2f}, {w[2]:.2f}] | "
-              f"parallel=True: {sp[0]:.2f} [{sp[1]:.2f}, {sp[2]:.2f}]x on {b['threads']} "
-              f"threads{_ceiling(b)} |", "",
-              f"Kernel A/A (noise floor): {t['3 PCWF solve']['A/A'][0]:.3f} "
-              f"[{t['3 PCWF solve']['A/A'][1]:.3f}, {t['3 PCWF solve']['A/A'][2]:.3f}]; "
-              f"{data['rounds']} interleaved rounds; stored by the run above, or re-measured "
-              "into its directory by `gfobench.bench.public_calls.collect(DIR, rerun=True)` "
-              "(the timings below say which; `python benchmarks/measure_public_calls.py` "
-              "prints it alone).", ""]
-    return lines
-
-
-def _ceiling(b: dict) -> str:
-    """The host's two-process ceiling beside the speed-up (runs that measured it)."""
-    if "two-process ceiling" not in b:
-        return ""
-    c, e = b["two-process ceiling"], b["parallel / ceiling"]
-    return (f"; two processes at once: {c[0]:.2f} [{c[1]:.2f}, {c[2]:.2f}]x (the host's "
-            f"ceiling then), parallel / ceiling {e[0]:.2f} [{e[1]:.2f}, {e[2]:.2f}]")
+    return ["## The public calls on the user's clock (from `public_calls.json`)", "",
+            *summary_lines(data),
+            "Stored by the run above, or re-measured into its directory by "
+            "`gfobench.bench.public_calls.collect(DIR, rerun=True)` (the timings below say "
+            "which; `python benchmarks/measure_public_calls.py` prints it alone).", ""]
 
 
 def _fuzz_section(out: Path) -> list[str]:
