@@ -5,6 +5,7 @@ batches against one solve per grasp, the controller's lazy results and its time 
 from __future__ import annotations
 
 import math
+import pickle
 
 import numpy as np
 import pytest
@@ -268,9 +269,10 @@ def test_the_one_call_solve_returns_what_the_judged_path_returns():
                 x0 = r0.x * 1.01
             a = solver.solve(p, start=x0, tol=1e-7)
             b = Solver.solve(solver, p, start=x0, tol=1e-7)
+            c = pickle.loads(pickle.dumps(a))  # (the early result's template: defaults left out)
             seen.add(str(a.status))
             for f in fields:
-                assert getattr(a, f) == getattr(b, f), (p.name, f)
+                assert getattr(a, f) == getattr(b, f) == getattr(c, f), (p.name, f)
             assert a.message == b.message
             for f in ("x", "multipliers", "certificate"):
                 va, vb = getattr(a, f), getattr(b, f)

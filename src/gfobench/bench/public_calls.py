@@ -11,11 +11,12 @@ harness's check); "kernel (A/A)" times the same kernel again under a second name
 ratio to "kernel" is the run's noise floor.  A ratio is the median over rounds of the
 ratio of the per-round medians, with a 95 % bootstrap interval over rounds.  The yardstick
 is ``cvxpy-clarabel`` through one reused solver on the same grasps, interleaved with the
-rest; the controller's ratios divide its back-to-back solve time by the step's median and
-p99.  The solves are timed twice: after other calls (each call interleaved with the other
-four: after a cvxpy call, whose milliseconds of Python evict the caches, a 3-finger kernel
-takes twice as long, measured) and back-to-back (each call on the 12 grasps in a row, as a
-loop of solves or a user's ``perf_counter`` loop runs it; rounds in a fresh order).
+rest; the controller's ratios divide the faster of its two solve times (below) by the
+step's median and p99.  The solves are timed twice: after other calls (each call
+interleaved with the other four: after a cvxpy call, whose milliseconds of Python evict
+the caches, a 3-finger kernel takes twice as long, measured) and back-to-back (each call
+on the 12 grasps in a row, as a loop of solves or a user's ``perf_counter`` loop runs it;
+rounds in a fresh order).
 
 Grasps: 3 PCWF fingers and 6 SFCE fingers on the random set's geometry
 (``generate("random", ..., fingers=(k,))``, contact models replaced, mu 0.5, mu_t 0.02 m);
@@ -253,7 +254,8 @@ def measure(rounds: int = PUBLIC_ROUNDS) -> dict:
                "6 SFCE step": controller(6, max(3, rounds // 6), rng),
                "batch 1000 x 3": batch(max(3, rounds // 6), rng)}
     for s, k in (("3 PCWF step", "3 PCWF solve"), ("6 SFCE step", "6 SFCE solve")):
-        cvx = res[k]["back-to-back"]["cvxpy-clarabel"]  # a loop of solves, as steps run
+        cvx = min(res[k]["cvxpy-clarabel"],  # the faster of cvxpy's two timings
+                  res[k]["back-to-back"]["cvxpy-clarabel"])
         res[s]["cvxpy solve / step median"] = cvx / res[s]["step median"]
         res[s]["cvxpy solve / step p99"] = cvx / res[s]["step p99"]
     return {"rounds": rounds, "tol": TOL, "tables": res}

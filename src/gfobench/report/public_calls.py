@@ -100,7 +100,7 @@ def public_calls_section(out: Path | None) -> str:
                   "cvxpy / solve", "Newton steps", "A/A"], solves), "",
         "`GraspController.step` along the rolling trajectory (every 4th of its 8,001 "
         "steps, warm), against `kernels.control.step_packed` (the compiled call it makes) "
-        "with its own warm state; cvxpy's solve back-to-back:", "",
+        "with its own warm state; cvxpy's solve: the faster of its two timings:", "",
         md_table(["Step (warm)", "median", "p99", "kernel median", "harness",
                   "wall / kernel",
                   "cvxpy solve / median", "cvxpy solve / p99"], step_rows), "",
