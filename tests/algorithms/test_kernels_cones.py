@@ -257,3 +257,17 @@ def test_inverse_hessian_in_closed_form(contact, margin):
     x = points(contact, rng, 0.5)[0]
     x[0 if m == cones.FPC else 2] *= -1.0
     assert not cones.neg_logdet_hess_inv(m, mu, c, x, np.empty((s, s)))
+
+
+@pytest.mark.parametrize("model", [cones.PCWF, cones.SFCE])
+def test_the_inverse_hessian_with_the_model_constant_is_the_general_one(model):
+    """``_hess_inv`` runs ``_hess_inv_of`` with the model a constant (its loops unrolled);
+    called with the model at run time it gives the same bits."""
+    rng = np.random.default_rng(model)
+    for _ in range(50):
+        a, w0, w1, w2 = 3.0 + rng.random(), *rng.standard_normal(3)
+        hg = 0.5 * (a * a - w0 * w0 - w1 * w1 - w2 * w2)
+        H1, H2 = np.zeros((2, 4, 4)), np.zeros((2, 4, 4))
+        cones._hess_inv(model, 0.7, 2.0, a, w0, w1, w2, hg, H1, 1)
+        cones._hess_inv_of(model, 0.7, 2.0, a, w0, w1, w2, hg, H2, 1)
+        assert H1.tobytes() == H2.tobytes() and np.abs(H1[1]).max() > 0.0

@@ -93,6 +93,15 @@ def neg_logdet_derivs(model, mu, c, x, g, H):
 
 @njit(cache=True, inline="always")
 def _hess_inv(model, mu, c, a, w0, w1, w2, hg, H, i):
+    """``_hess_inv_of`` with the model (PCWF or SFCE) a constant: its loops unroll."""
+    if model == PCWF:
+        _hess_inv_of(PCWF, mu, c, a, w0, w1, w2, hg, H, i)
+    else:
+        _hess_inv_of(SFCE, mu, c, a, w0, w1, w2, hg, H, i)
+
+
+@njit(cache=True, inline="always")
+def _hess_inv_of(model, mu, c, a, w0, w1, w2, hg, H, i):
     """H[i] = H^-1 from the arrow (a, w) and gamma / 2 = (a^2 - |w|^2) / 2 (H: a stack of
     4 x 4 blocks, written by index: no view of it).
 
