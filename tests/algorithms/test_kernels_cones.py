@@ -271,3 +271,19 @@ def test_the_inverse_hessian_with_the_model_constant_is_the_general_one(model):
         cones._hess_inv(model, 0.7, 2.0, a, w0, w1, w2, hg, H1, 1)
         cones._hess_inv_of(model, 0.7, 2.0, a, w0, w1, w2, hg, H2, 1)
         assert H1.tobytes() == H2.tobytes() and np.abs(H1[1]).max() > 0.0
+
+
+@pytest.mark.parametrize("model", [cones.FPC, cones.PCWF, cones.SFCE])
+def test_the_gradient_alone_is_the_gradient_of_the_derivatives(model):
+    """neg_logdet_grad (warm_nu's and the claim check's) writes the bits neg_logdet_derivs
+    writes for g, and refuses the points outside the open cone that it refuses."""
+    rng = np.random.default_rng(10 + model)
+    n = cones.size(model)
+    for _ in range(200):
+        x = rng.standard_normal(n) * 10.0 ** rng.uniform(-3, 3)
+        if rng.random() < 0.7:
+            x[2 if n > 1 else 0] = abs(x[2 if n > 1 else 0]) * 5.0
+        g1, g2, H = np.full(4, np.nan), np.full(4, np.nan), np.empty((4, 4))
+        inside = cones.neg_logdet_derivs(model, 0.6, 1.5, x, g1, H) > -math.inf
+        assert cones.neg_logdet_grad(model, 0.6, 1.5, x, g2) == inside
+        assert g1.tobytes() == g2.tobytes()

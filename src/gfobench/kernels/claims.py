@@ -121,11 +121,11 @@ def _bound(G, f, e0, model, mu, c, off, x, nu, out):
     """out[I_BOUND]: ``check``'s bound (left as it is outside the cones or for l >= 1)."""
     if out[I_PHI] == np.inf:
         return
-    g, H, Hinv = np.empty(4), np.empty((4, 4)), np.empty((4, 4))
+    g, Hinv = np.empty(4), np.empty((4, 4))
     lam2 = 0.0
     for i in range(model.shape[0]):
         o, s = off[i], off[i + 1] - off[i]
-        cones.neg_logdet_derivs(model[i], mu[i], c[i], x[o:o + s], g, H)
+        cones.neg_logdet_grad(model[i], mu[i], c[i], x[o:o + s], g)
         if not cones.neg_logdet_hess_inv(model[i], mu[i], c[i], x[o:o + s], Hinv):
             return
         for q in range(s):

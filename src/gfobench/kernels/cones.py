@@ -55,31 +55,22 @@ def neg_logdet_derivs(model, mu, c, x, g, H):
     """Gradient g and Hessian H of -log det Q_i w.r.t. x_i (written into g[:n_i],
     H[:n_i, :n_i]); returns log det Q_i, or -inf (g, H untouched) outside the open cone."""
     a, w0, w1, w2 = arrow(model, mu, c, x)
-    if model == FPC:
-        if not a > 0.0:
-            return -math.inf
-        g[0] = -1.0 / a
-        H[0, 0] = 1.0 / (a * a)
-        return math.log(a)
-    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)  # (FPC: 0)
     if not a > nw:
         return -math.inf
+    if model == FPC:
+        g[0], H[0, 0] = -1.0 / a, 1.0 / (a * a)
+        return math.log(a)
     s = size(model)
-    D = (a - nw) * (a + nw)
-    # derivatives in (a, w) of -log det = -(s-2) log a - log(a^2 - |w|^2)
-    fa = -(s - 2) / a - 2.0 * a / D
+    D = _grad(model, mu, c, a, w0, w1, w2, nw, g)
     faa = (s - 2) / (a * a) + 2.0 * (a * a + nw * nw) / (D * D)
-    # x index and chain factor of a (x_n, mu) and of each w_j (x_t1, x_t2, x_tau)
-    ia = 2
+    ia = 2  # x index and chain factor of a (x_n, mu) and of each w_j (x_t1, x_t2, x_tau)
     w = (w0, w1, w2)
     idx = (0, 1, 3)
     fac = (1.0, 1.0, c)
     nwr = s - 1  # number of w rows
-    g[ia] = mu * fa
     H[ia, ia] = mu * mu * faa
     for j in range(nwr):
-        gj = fac[j] * 2.0 * w[j] / D
-        g[idx[j]] = gj
         haw = -4.0 * a * w[j] / (D * D) * mu * fac[j]
         H[ia, idx[j]] = haw
         H[idx[j], ia] = haw
@@ -89,6 +80,36 @@ def neg_logdet_derivs(model, mu, c, x, g, H):
                 hww += 2.0 / D
             H[idx[j], idx[k]] = fac[j] * fac[k] * hww
     return (s - 2) * math.log(a) + math.log(a - nw) + math.log(a + nw)
+
+
+@njit(cache=True, inline="always")
+def neg_logdet_grad(model, mu, c, x, g):
+    """``neg_logdet_derivs``' gradient (no Hessian, no log); False outside the open cone."""
+    a, w0, w1, w2 = arrow(model, mu, c, x)
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)  # (FPC: 0)
+    if not a > nw:
+        return False
+    if model == FPC:
+        g[0] = -1.0 / a
+    elif model == PCWF:
+        _grad(PCWF, mu, c, a, w0, w1, w2, nw, g)
+    else:
+        _grad(SFCE, mu, c, a, w0, w1, w2, nw, g)
+    return True
+
+
+@njit(cache=True, inline="always")
+def _grad(model, mu, c, a, w0, w1, w2, nw, g):
+    """g = grad of -(s-2) log a - log D in x at |w| = nw < a; returns D = a^2 - |w|^2."""
+    s = size(model)
+    D = (a - nw) * (a + nw)
+    g[2] = mu * (-(s - 2) / a - 2.0 * a / D)
+    w = (w0, w1, w2)
+    idx = (0, 1, 3)
+    fac = (1.0, 1.0, c)
+    for j in range(s - 1):
+        g[idx[j]] = fac[j] * 2.0 * w[j] / D
+    return D
 
 
 @njit(cache=True, inline="always")
@@ -132,15 +153,13 @@ def neg_logdet_hess_inv(model, mu, c, x, Hinv):
     """The inverse Hessian of -log det Q_i w.r.t. x_i into Hinv[:n_i, :n_i], in closed form
     (no factorization); False outside the open cone."""
     a, w0, w1, w2 = arrow(model, mu, c, x)
-    if model == FPC:
-        if not a > 0.0:
-            return False
-        Hinv[0, 0] = a * a
-        return True
-    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    nw = math.sqrt(w0 * w0 + w1 * w1 + w2 * w2)  # (FPC: 0)
     if not a > nw:
         return False
-    _hess_inv(model, mu, c, a, w0, w1, w2, 0.5 * (a - nw) * (a + nw), Hinv[np.newaxis], 0)
+    if model == FPC:
+        Hinv[0, 0] = a * a
+    else:
+        _hess_inv(model, mu, c, a, w0, w1, w2, 0.5 * (a - nw) * (a + nw), Hinv[np.newaxis], 0)
     return True
 
 

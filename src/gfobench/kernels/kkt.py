@@ -188,9 +188,9 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
         info[I_STATUS] = INFEASIBLE_RANGE
         return
     w_out[:] = 0.0
-    (z, dz, g, y, a, xt, zt, eb, ew, Z, At, Hb, Ht, Hs, S, S0, rp, nu, dn, nt,
+    (z, dz, g, y, a, xt, zt, eb, ew, Z, At, Hb, Ht, S, S0, rp, nu, dn, nt,
      col) = work_arrays(k, n, r)
-    ld = warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb, S0)  # x(nu) in g
+    ld = warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hb, S0)  # x(nu) in g
     info[I_WARM] = 1.0 if ld > -math.inf else 0.0
     tau = 1.0 if info[I_WARM] or not tau0 > 0.0 else min(1.0, tau0)
     for q in range(n):

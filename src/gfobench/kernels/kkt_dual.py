@@ -56,7 +56,7 @@ def unit_violation(A, beta, model, mu, c, off, v, col, y, a):
 
 
 @njit(cache=True)
-def warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb, M):
+def warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hb, M):
     """nu with A^T nu closest to grad log det Q(x) - e0 (least squares), centred there:
     z = e0 + A^T nu, x(nu) into g, H_i^-1 into Hb (M: r x r scratch); returns log det
     Q(x(nu)), -inf when x is not strictly inside the cones or z not strictly inside the
@@ -64,7 +64,7 @@ def warm_nu(model, mu, c, off, e0, A, x, nu, z, g, Hs, Hb, M):
     r, n = A.shape
     for i in range(model.shape[0]):
         o, o1 = off[i], off[i + 1]
-        if cones.neg_logdet_derivs(model[i], mu[i], c[i], x[o:o1], g[o:o1], Hs) == -math.inf:
+        if not cones.neg_logdet_grad(model[i], mu[i], c[i], x[o:o1], g[o:o1]):
             return -math.inf
     for j in range(r):
         s = 0.0
