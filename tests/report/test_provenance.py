@@ -71,11 +71,14 @@ def test_the_public_calls_section_reads_the_stored_tables(tmp_path):
     assert ("| 3 PCWF | after other calls | 40.0 | 39.0 | 25.0 | 15.0 | 1.50 [1.40, 1.60] | "
             "8.00 | 200 [190, 210] | 7 |") in text  # wall, reused, kernel, harness
     assert "| 6 SFCE | back-to-back | 30.0 | 39.0 | 20.0 | 10.0 | 1.25 [1.20, 1.30] |" in text
+    assert "The solves twice" in text and "the faster of its two timings" in text
     for k in ("3 PCWF solve", "6 SFCE solve"):  # a run from before the back-to-back timing
         t[k].pop("back-to-back", None)
     (tmp_path / "public_calls.json").write_text(json.dumps({"rounds": 5, "tol": 1e-6,
                                                             "tables": t}))
-    assert "back-to-back |" not in public_calls_section(tmp_path)
+    old = public_calls_section(tmp_path)
+    assert "back-to-back |" not in old and "faster of its two timings" not in old
+    assert "The solves twice" not in old and "as timed above" in old
     assert "(cold start, back-to-back)" not in provenance.render(tmp_path)
     assert "| 1.65 [1.60, 1.70] | 2 | 1.80 [1.70, 1.90] | 0.92 [0.90, 0.95] |" in text
     del t["batch 1000 x 3"]["two-process ceiling"]  # a run from before the ceiling

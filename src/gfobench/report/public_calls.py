@@ -82,25 +82,28 @@ def public_calls_section(out: Path | None) -> str:
               _ratio(b["parallel speed-up"]), str(b["threads"]),
               *((_ratio(b["two-process ceiling"]), _ratio(b["parallel / ceiling"]))
                 if "two-process ceiling" in b else ("-", "-"))]]
+    both = any("back-to-back" in t[k] for k in SOLVES)  # (older runs: one condition)
     return "\n".join([
         "## Public calls on the user's clock", "",
         "`time.perf_counter()` around each public call after a warm-up (maxdet-kkt, tol "
-        f"{data['tol']:g}, BLAS single-threaded), interleaved with its compiled kernel "
-        f"({data['rounds']} rounds); ratios are medians over rounds with 95 % bootstrap "
-        "intervals.  The kernel A/A column (the kernel timed twice under two names) is the "
-        "noise floor.  kernel: the compiled Newton alone (a step: with the grasp map and "
-        "the claim's check); harness = wall - kernel: argument checks, the claim's check, "
-        "the result object and the dispatch.  Times in us; cvxpy-clarabel through one "
-        "reused solver on the same grasps, in ms.  The solves twice: back-to-back (each "
-        "call on the 12 grasps in a row, as a loop of solves runs) and after other calls "
-        "(each call interleaved with the other four, cvxpy's milliseconds of Python among "
-        "them: the caches cold).", "",
+        f"{data['tol']:g}, BLAS single-threaded), beside its compiled kernel, the calls in "
+        f"a fresh random order in each of {data['rounds']} rounds; ratios are medians over "
+        "rounds with 95 % bootstrap intervals.  The kernel A/A column (the kernel timed "
+        "twice under two names) is the noise floor.  kernel: the compiled Newton alone (a "
+        "step: with the grasp map and the claim's check); harness = wall - kernel: "
+        "argument checks, the claim's check, the result object and the dispatch.  Times "
+        "in us; cvxpy-clarabel through one reused solver on the same grasps, in ms.  "
+        + ("The solves twice: back-to-back (each call on the 12 grasps in a row, as a loop "
+           "of solves runs) and after other calls (each call interleaved with the other "
+           "four, cvxpy's milliseconds of Python among them: the caches cold)." if both else
+           "Each solve interleaved with the other four calls."), "",
         md_table(["Solve (cold start)", "timed", "gfobench.solve", "Solver.solve (reused)",
                   "kernel", "harness", "wall / kernel", "cvxpy-clarabel [ms]",
                   "cvxpy / solve", "Newton steps", "A/A"], solves), "",
         "`GraspController.step` along the rolling trajectory (every 4th of its 8,001 "
         "steps, warm), against `kernels.control.step_packed` (the compiled call it makes) "
-        "with its own warm state; cvxpy's solve: the faster of its two timings:", "",
+        "with its own warm state; cvxpy's solve: "
+        + ("the faster of its two timings:" if both else "as timed above:"), "",
         md_table(["Step (warm)", "median", "p99", "kernel median", "harness",
                   "wall / kernel",
                   "cvxpy solve / median", "cvxpy solve / p99"], step_rows), "",
@@ -142,4 +145,4 @@ def summary_lines(data: dict) -> list[str]:
                  f"{_ratio(b['parallel speed-up'])}x on {b['threads']} threads{ceiling(b)} |")
     aa = t["3 PCWF solve"]["A/A"]
     return lines + ["", f"Kernel A/A (noise floor): {aa[0]:.3f} [{aa[1]:.3f}, {aa[2]:.3f}]; "
-                    f"{data['rounds']} interleaved rounds."]
+                    f"{data['rounds']} rounds, the calls in a fresh random order in each."]
