@@ -60,8 +60,7 @@ def test_kkt_work_arrays_tile_one_allocation_without_overlap(k, n, r):
     from gfobench.kernels.kkt_work import work_arrays
 
     views = work_arrays(k, n, r)
-    shapes = [(n,)] * 9 + [(n, r)] * 2 + [(k, 4, 4)] * 2 + [(4, 4)] + [(r, r)] * 2 + [
-        (r,)] * 4 + [(6,)]
+    shapes = [(n,)] * 9 + [(n, r)] * 2 + [(k, 4, 4)] * 2 + [(r, r)] * 2 + [(r,)] * 4 + [(6,)]
     assert [v.shape for v in views] == shapes
     assert all(not v.any() for v in views)
     for i, v in enumerate(views):
