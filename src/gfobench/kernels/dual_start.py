@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from gfobench.kernels import cones
-from gfobench.kernels.dense import chol_reg, chol_solve
+from gfobench.kernels.dense import chol_reg, chol_solve, col_dot
 from gfobench.kernels.farkas import _dual_barrier, dual_point, dual_step, newton_system
 
 FOUND, RAY, UNDECIDED = 0, 1, 2
@@ -67,10 +67,7 @@ def _ray(A, model, off, g, H, tb, dv, dy, d):
     """d = -(g + H dy) / tb for dy = B^T dv (the dual estimate of the Newton system)."""
     r, n = A.shape
     for q in range(n):
-        t = 0.0
-        for j in range(r):
-            t += A[j, q] * dv[j]
-        dy[q] = t
+        dy[q] = col_dot(A, dv, q, 0.0)  # (dv[:r])
     for i in range(model.shape[0]):
         o, o1 = off[i], off[i + 1]
         dy[o + (0 if model[i] == cones.FPC else 2)] += dv[r]

@@ -90,10 +90,7 @@ def dual_point(A, e0, model, off, v, y):
     """y = e0 + A^T nu + s N for v = (nu, s) (N: 1 on every x_n, inside every K_i*)."""
     r, n = A.shape
     for q in range(n):
-        t = e0[q]
-        for j in range(r):
-            t += A[j, q] * v[j]
-        y[q] = t
+        y[q] = col_dot(A, v, q, e0[q])  # (v[:r]: nu)
     for i in range(model.shape[0]):
         y[off[i] + (0 if model[i] == cones.FPC else 2)] += v[r]
 
@@ -166,10 +163,7 @@ def search(A, beta, model, mu, c, off, w, tol):
         v[j] = -w[j] / bw  # beta.w = -1
         cvec[j] = beta[j]
     for q in range(n):  # s0: just inside, slack_i(A^T w + s N) = slack_i(A^T w) + s
-        s = 0.0
-        for j in range(r):
-            s += A[j, q] * v[j]
-        y[q] = s
+        y[q] = col_dot(A, v, q, 0.0)
     smin, ys = math.inf, 0.0
     for i in range(k):
         o, o1 = off[i], off[i + 1]
@@ -210,10 +204,7 @@ def search(A, beta, model, mu, c, off, w, tol):
             tb *= 8.0
             continue
         for q in range(n):  # dy = A^T d + d_s N
-            s = 0.0
-            for j in range(r):
-                s += A[j, q] * d[j]
-            dy[q] = s
+            dy[q] = col_dot(A, d, q, 0.0)
         for i in range(k):
             dy[off[i] + (0 if model[i] == cones.FPC else 2)] += d[r]
         t = dual_step(model, mu, c, off, y, dy, tb, v[r], d[r], f, lam2, a, gt, Ht, yp, d4)

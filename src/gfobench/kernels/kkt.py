@@ -67,7 +67,7 @@ TIME_LIMIT = 8  # the deadline t_end passed (polled once per Newton step)
 
 
 @njit(cache=True, inline="always")
-def _reduced(G, b, U, w_out):
+def reduced_balance(G, b, U, w_out):
     """A = U_r^T G, beta = U_r^T b: the r independent rows of the balance (pivoted QR);
     w_out = -(b's part outside range G).  Returns (A, beta, |b|^2, |that part|^2)."""
     r, n = range_basis(G, U, RANK_RTOL), G.shape[1]
@@ -179,7 +179,7 @@ def solve(G, b, e0, model, mu, c, off, x, tol, max_iter, tau0, X_rec, nu_out, w_
     kernels.clock; inf for none), polled before every line search."""
     k, n = model.shape[0], x.shape[0]
     U = np.empty((6, 6))
-    A, beta, nb, nperp = _reduced(G, b, U, w_out)
+    A, beta, nb, nperp = reduced_balance(G, b, U, w_out)
     r = A.shape[0]
     info[I_RANK], info[I_ITER], info[I_EVALS], info[I_SEARCH] = r, 0, 0, 0
     info[I_DEC], info[I_RES], info[I_WARM] = 0.0, 0.0, 0.0  # (set on every return)

@@ -18,7 +18,6 @@ import numpy as np
 from numba import njit
 
 from gfobench.kernels import cones, dual_start, kkt
-from gfobench.kernels.dense import range_basis
 
 TAU0 = 0.1  # first weight stage: TAU0 * F_e / F (kkt.solve's tau0), measured best
 
@@ -100,14 +99,7 @@ def solve(G, f_o, e0, pos, model, mu, c, off, tau, x, tol, max_iter, X_rec, nu_o
 @njit(cache=True)
 def reduced(G):
     """A = U[:, :r]^T G: the r independent rows of the balance kkt.solve uses (same sums)."""
-    U = np.empty((6, 6))
-    r = range_basis(G, U, kkt.RANK_RTOL)
-    n = G.shape[1]
-    A = np.zeros((r, n))
-    for j in range(r):
-        for i in range(6):
-            for q in range(n):
-                A[j, q] += U[i, j] * G[i, q]
+    A, _, _, _ = kkt.reduced_balance(G, np.zeros(6), np.empty((6, 6)), np.empty(6))
     return A
 
 
