@@ -186,7 +186,8 @@ def test_controller_fast_path_downgrades_a_refuted_claim(monkeypatch):
     import gfobench.realtime.controller as ctl
 
     monkeypatch.setattr(mk, "HOLDS", -1.0)  # no compiled verdict settles the claim
-    monkeypatch.setattr(ctl, "_HOLDS", -1.0)  # (the step's inline common case included)
+    real = ctl.step_packed  # (the step's inline common case included: its holds)
+    monkeypatch.setattr(ctl, "step_packed", lambda *a: real(*a)[:3] + (False,))
     monkeypatch.setattr(mk, "refuted", refute)
     out = hand.step(P, N, traj.wrench, T)
     assert out.status == "failed" and "refuted for the test" in out.message
@@ -227,7 +228,7 @@ def test_packed_step_equals_control_step_and_its_views_tile_the_buffers():
     controller's step reaches the reference optimum, and step_views cuts FB and IB into
     disjoint views that cover them exactly."""
     from gfobench.kernels import kkt
-    from gfobench.kernels.claims import CHECK_SIZE
+    from gfobench.kernels.claims import CHECK_SIZE, HOLDS, I_PHI, I_VERDICT
     from gfobench.kernels.control import control_step, step_buffers, step_packed, step_views
     from gfobench.problems.flat import flatten
 
@@ -251,7 +252,7 @@ def test_packed_step_equals_control_step_and_its_views_tile_the_buffers():
         x1, x2 = np.zeros(n), np.zeros(n)
         F1, F2 = np.empty((k, 4)), np.empty((k, 4))
         fb2, ib2 = hand._fb.copy(), hand._ib.copy()
-        c1 = step_packed(P, N, T, f, x1, 1e-6, 100, np.inf, fb2, ib2, F1)
+        c1, it1, phi1, holds1 = step_packed(P, N, T, f, x1, 1e-6, 100, np.inf, fb2, ib2, F1)
         info, chk = step_views(fb2, ib2, k, n)[7:9]
         p = hand.problem(P, N, f)
         fl = flatten(p)
@@ -265,6 +266,10 @@ def test_packed_step_equals_control_step_and_its_views_tile_the_buffers():
         np.testing.assert_array_equal(x1, x2)
         np.testing.assert_array_equal(info, info2)
         np.testing.assert_array_equal(chk, chk2)
+        assert it1 == info2[kkt.I_ITER]
+        assert phi1 == chk2[I_PHI] or (np.isnan(phi1) and np.isnan(chk2[I_PHI]))
+        assert holds1 == (c2 == 0 and info2[kkt.I_STATUS] == kkt.OPTIMAL
+                          and chk2[I_VERDICT] == HOLDS)
         hand.reset()
         out = hand.step(P, N, f)
         seen.add(str(out.status))
@@ -274,3 +279,39 @@ def test_packed_step_equals_control_step_and_its_views_tile_the_buffers():
             assert out.status == "optimal"
             assert out.objective == pytest.approx(ref.phi, abs=1e-5 * max(1.0, abs(ref.phi)))
     assert seen == {"optimal", "infeasible"}
+
+
+def test_a_step_takes_any_array_layout_through_the_one_compiled_signature():
+    """Fortran-ordered, read-only and strided arrays, and lists, give the forces of C
+    arrays bit for bit, without a new specialization of step_packed (another numba type
+    would compile it anew: half a minute in the middle of a control loop); an ``out`` the
+    kernel cannot write in place is refused by name."""
+    from gfobench.kernels.control import step_packed
+
+    traj = trajectory()
+    P, N, T = traj.contact_arrays(10)
+    hand = GraspController(["PCWF"] * 3, 0.5)
+    want = hand.step(P, N, traj.wrench, T)
+    x, forces = want.x.copy(), want.forces.copy()
+    signatures = len(step_packed.signatures)
+
+    def read_only(a):
+        a = a.copy()
+        a.setflags(write=False)
+        return a
+
+    layouts = (np.asfortranarray, read_only, lambda a: np.repeat(a, 2, axis=0)[::2],
+               lambda a: a.tolist())
+    for make in layouts:
+        for which in range(4):  # positions, normals, wrench, tangents
+            args = [P, N, traj.wrench, T]
+            args[which] = make(args[which])
+            hand.reset()
+            got = hand.step(*args)
+            assert got.status == "optimal"
+            np.testing.assert_array_equal(got.x, x)
+            np.testing.assert_array_equal(got.forces, forces)
+    assert len(step_packed.signatures) == signatures
+    for bad in (np.asfortranarray(np.empty((3, 4))), read_only(np.empty((3, 4)))):
+        with pytest.raises(InvalidProblem, match="out must be a C-contiguous, writeable"):
+            hand.step(P, N, traj.wrench, T, out=bad)

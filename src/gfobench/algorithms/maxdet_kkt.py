@@ -25,8 +25,8 @@ from gfobench.algorithms.base import Option, RunOutput, Solver, SolveResult, Sta
 from gfobench.algorithms.claims import refuted
 from gfobench.certificate import W_REFUTED, certificate_refuted
 from gfobench.kernels import kkt, units
-from gfobench.kernels.claims import CHECK_SIZE, HOLDS, I_PHI, I_VERDICT
-from gfobench.kernels.control import solve_checked
+from gfobench.kernels.claims import HOLDS, I_VERDICT
+from gfobench.kernels.control import PACKED_EXTRA, packed_views, solve_packed
 from gfobench.problems.flat import Flat, flatten
 from gfobench.problems.problem import GraspProblem
 
@@ -106,7 +106,7 @@ class MaxDetKKT(Solver):
     polls the deadline before every line search (kernels.clock).  A ``start`` is used when
     strictly inside the cones (its multipliers, by least squares, then start the dual).
     The result hands its multipliers nu with the claim; the harness's check of it runs in
-    the same compiled call (kernels.control.solve_checked)."""
+    the same compiled call (kernels.control.solve_packed)."""
 
     name = "maxdet-kkt"
     description = ("compiled max-det Newton on the KKT system (6 x 6 Schur complement per "
@@ -128,27 +128,31 @@ class MaxDetKKT(Solver):
 
     def __init__(self, **options: Any) -> None:
         super().__init__(**options)
-        #: every field of an ``optimal`` result but the per-solve ones (``solve``'s template)
-        self._optimal = self._result(Status.OPTIMAL, None, self.default_tol).template()
+        #: an ``optimal`` result's fields that differ from their defaults, and the per-solve
+        #: ones as placeholders (``solve``'s template)
+        self._optimal = self._result(Status.OPTIMAL, None, self.default_tol).template(
+            "x", "tol", "iterations", "objective", "setup_s", "solve_s", "multipliers",
+            "history", "_message")
 
     def setup(self, problem: GraspProblem) -> Flat:
         return self.cached_offline(problem, flatten)
 
     def _kernel(self, problem: GraspProblem, fl: Flat, start: np.ndarray | None, tol: float,
                 max_iter: int, t_end: float, rec: np.ndarray = _NO_RECORD
-                ) -> tuple[np.ndarray, ...]:
-        """(x, nu, w, info, chk) of one compiled solve and its check (solve_checked)."""
+                ) -> tuple[np.ndarray, tuple[int, int, float, bool]]:
+        """One compiled solve and its check (solve_packed): its out array (x, nu, w, info,
+        chk: ``packed_views``) and (status code, Newton steps, phi, the check holds)."""
         n = problem.n
-        x = np.zeros(n)
-        if start is not None:
+        out = np.empty(n + PACKED_EXTRA)
+        warm = start is not None
+        if warm:
             x0 = np.asarray(start, dtype=float)
-            if x0.shape == (n,) and np.isfinite(x0).all():  # used if strictly inside
-                x[:] = x0
-        nu, w, info, chk = np.empty(6), np.empty(6), np.empty(kkt.INFO_SIZE), np.empty(CHECK_SIZE)
-        solve_checked(problem.G, problem.wrench, problem.weights, problem.positions, fl.model,
-                      fl.mu, fl.c, fl.off, fl.tau, x, tol, max_iter, t_end, rec, nu, w, info,
-                      chk)
-        return x, nu, w, info, chk
+            warm = x0.shape == (n,)  # used if finite and strictly inside (the kernel)
+            if warm:
+                out[:n] = x0
+        got = solve_packed(problem.G, problem.wrench, problem.weights, problem.positions,
+                           fl.floats, fl.ints, warm, tol, max_iter, t_end, rec, out)
+        return out, got
 
     def solve(self, problem: GraspProblem, *, start: np.ndarray | None = None,
               tol: float | None = None, max_iter: int | None = None,
@@ -166,32 +170,40 @@ class MaxDetKKT(Solver):
             fl = self.setup(problem)
             t1 = time.perf_counter()
             t_end = math.inf if time_limit is None else t1 + time_limit
-            x, nu, w, info, chk = self._kernel(problem, fl, start, tol, max_iter, t_end)
+            out, (code, it, phi, holds) = self._kernel(problem, fl, start, tol, max_iter,
+                                                       t_end)
             t2 = time.perf_counter()
         except Exception as exc:  # numerical trouble is a status, not a crash
             return self._result(Status.FAILED, None, tol,
                                 message=f"{type(exc).__name__}: {exc}",
                                 solve_s=time.perf_counter() - t0)
-        code, given = info[kkt.I_STATUS], start is not None
-        if code == kkt.OPTIMAL and chk[I_VERDICT] == HOLDS:  # one dict display: the template
-            return SolveResult.from_fields({  # and this solve's fields
-                **self._optimal, "x": x, "tol": tol, "iterations": int(info[kkt.I_ITER]),
-                "objective": float(chk[I_PHI]), "setup_s": t1 - t0, "solve_s": t2 - t1,
-                "multipliers": nu, "history": [],
-                "_message": lambda: kkt_message(info, given)})
-        if code in (kkt.INFEASIBLE_RANGE, kkt.INFEASIBLE_CONE) and chk[I_VERDICT] == HOLDS:
-            return self._result(Status.INFEASIBLE, None, tol, iterations=int(info[kkt.I_ITER]),
+        n, given = problem.n, start is not None
+        if code == _OPTIMAL and holds:  # the template's copy takes this solve's fields
+            r = self._optimal.copy()
+            r["x"] = out[:n]  # (x and nu: views of out)
+            r["multipliers"] = out[n:n + 6]
+            r["tol"] = tol
+            r["iterations"] = it
+            r["objective"] = phi
+            r["setup_s"] = t1 - t0
+            r["solve_s"] = t2 - t1
+            r["history"] = []
+            r["_message"] = lambda: kkt_message(packed_views(out, n)[3], given)
+            return SolveResult.from_fields(r)
+        x, nu, w, info, chk = packed_views(out, n)
+        if (code == _INFEASIBLE_RANGE or code == _INFEASIBLE_CONE) and holds:
+            return self._result(Status.INFEASIBLE, None, tol, iterations=it,
                                 message=lambda: kkt_message(info, given), certificate=w,
                                 setup_s=t1 - t0, solve_s=t2 - t1)  # w checked in the kernel
-        out = self._output(problem, x, nu, w, info, chk, given, t1)
-        return self._finish(problem, out, tol, t1 - t0, t2 - t1)
+        run = self._output(problem, x, nu, w, info, chk, given, t1)
+        return self._finish(problem, run, tol, t1 - t0, t2 - t1)
 
     def run(self, problem, offline: Flat, *, start, tol, max_iter, deadline) -> RunOutput:
         t0 = time.perf_counter()
         rec = (np.zeros((max_iter + 1, problem.n)) if self.options["record"]
                else _NO_RECORD)
-        x, nu, w, info, chk = self._kernel(problem, offline, start, tol, max_iter,
-                                           deadline.t_end, rec)
+        out, _ = self._kernel(problem, offline, start, tol, max_iter, deadline.t_end, rec)
+        x, nu, w, info, chk = packed_views(out, problem.n)
         return self._output(problem, x, nu, w, info, chk, start is not None, t0, rec)
 
     def _output(self, problem: GraspProblem, x: np.ndarray, nu: np.ndarray, w: np.ndarray,

@@ -146,11 +146,12 @@ class SolveResult:
         r.__dict__ = fields
         return r
 
-    def template(self) -> dict[str, Any]:
-        """This result's instance fields but those equal to their class default (a
-        ``from_fields`` template: fewer entries to copy per solve)."""
-        return {k: v for k, v in self.__dict__.items()
-                if not (k in _CLASS_DEFAULTS and _same(_CLASS_DEFAULTS[k], v))}
+    def template(self, *per_solve: str) -> dict[str, Any]:
+        """This result's instance fields but those equal to their class default, and the
+        ``per_solve`` fields whatever their value (a ``from_fields`` template: a copy of it
+        takes each solve's fields without growing, and copies fewer entries)."""
+        return {k: v for k, v in self.__dict__.items() if k in per_solve
+                or not (k in _CLASS_DEFAULTS and _same(_CLASS_DEFAULTS[k], v))}
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()

@@ -155,7 +155,7 @@ def controller(k: int, rounds: int, rng) -> dict:
     kforces = np.empty((hand.k, 4))
 
     def kernel(P, N, T):
-        step_packed(P, N, T, f, kx, TOL, 100, np.inf, kfb, kib, kforces)
+        return step_packed(P, N, T, f, kx, TOL, 100, np.inf, kfb, kib, kforces)
 
     t = interleaved({"step_packed kernel": [partial(kernel, *a) for a in arrays],
                      "GraspController.step": [partial(hand.step, a[0], a[1], f, a[2])

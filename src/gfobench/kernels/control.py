@@ -18,6 +18,7 @@ from gfobench.kernels.claims import (
     CERT_RTOL,
     CHECK_SIZE,
     HOLDS,
+    I_PHI,
     I_VERDICT,
     certificate_holds,
     check,
@@ -25,6 +26,7 @@ from gfobench.kernels.claims import (
 from gfobench.kernels.grasp import OK, grasp_map, world_forces
 
 BAD_WRENCH = 4  # control_step: f_o has a non-finite entry (after grasp's codes 0-3)
+BAD_SHAPE = 5  # step_packed: an array's shape is not the one its buffers were made for
 
 
 @njit(cache=True)
@@ -39,6 +41,35 @@ def solve_checked(G, f_o, e0, P, model, mu, c, off, tau, x, tol, max_iter, t_end
     if code == kkt.INFEASIBLE_RANGE or code == kkt.INFEASIBLE_CONE:
         ok = certificate_holds(G, f_o, model, mu, c, off, w, CERT_RTOL, CERT_ROUND)
         chk[I_VERDICT] = HOLDS if ok else CERT_REFUTED
+
+
+#: out's length beyond x in ``solve_packed``: nu, w, info and chk
+PACKED_EXTRA = 12 + kkt.INFO_SIZE + CHECK_SIZE
+
+
+@njit(cache=True)
+def packed_views(out, n):
+    """(x, nu, w, info, chk): the views of ``solve_packed``'s out (n + PACKED_EXTRA)."""
+    o = n + 12 + kkt.INFO_SIZE
+    return out[:n], out[n:n + 6], out[n + 6:n + 12], out[n + 12:o], out[o:o + CHECK_SIZE]
+
+
+@njit(cache=True)
+def solve_packed(G, f_o, e0, P, floats, ints, warm, tol, max_iter, t_end, rec, out):
+    """``solve_checked`` with the contact models packed (Flat.floats: mu, c; Flat.ints:
+    model, off, tau) and every output in one array ``out`` (``packed_views``): twelve
+    arguments instead of 18, one allocation, for the dispatch of ``Solver.solve``.  x =
+    out[:n] is the start when ``warm`` and it is finite (else 0).  Returns (status code,
+    Newton steps, phi(x), the compiled check of an optimal claim holds)."""
+    k, n = P.shape[0], G.shape[1]
+    x, nu, w, info, chk = packed_views(out, n)
+    for q in range(n):
+        warm = warm and math.isfinite(x[q])
+    if not warm:
+        x[:] = 0.0
+    solve_checked(G, f_o, e0, P, ints[:k], floats[:k], floats[k:2 * k], ints[k:2 * k + 1],
+                  ints[2 * k + 1:], x, tol, max_iter, t_end, rec, nu, w, info, chk)
+    return int(info[kkt.I_STATUS]), int(info[kkt.I_ITER]), chk[I_PHI], chk[I_VERDICT] == HOLDS
 
 
 @njit(cache=True)
@@ -63,8 +94,9 @@ def control_step(P, N, T, f_o, e0, model, mu, c, off, tau, x, tol, max_iter, t_e
 @njit(cache=True)
 def step_views(FB, IB, k, n):
     """The arrays of ``control_step`` packed in one float array FB (e0, mu, c, G, frames,
-    nu, w, info, chk) and one int array IB (model, off, tau, bad): views, the one layout
-    of ``step_packed`` and of the controller that allocates them (``step_buffers``)."""
+    nu, w, info, chk) and one int array IB (model, off, tau, bad, and k itself): views, the
+    one layout of ``step_packed`` and of the controller that allocates them
+    (``step_buffers``)."""
     e0, mu, c = FB[:n], FB[n:n + k], FB[n + k:n + 2 * k]
     o = n + 2 * k
     G = FB[o:o + 6 * n].reshape((6, n))
@@ -75,24 +107,47 @@ def step_views(FB, IB, k, n):
     o += 12 + kkt.INFO_SIZE
     chk = FB[o:o + CHECK_SIZE]
     model, off = IB[:k], IB[k:2 * k + 1]
-    tau, bad = IB[2 * k + 1:IB.shape[0] - 1], IB[IB.shape[0] - 1:]
-    return e0, mu, c, G, frames, nu, w, info, chk, model, off, tau, bad
+    m = IB.shape[0]
+    tau, bad, ks = IB[2 * k + 1:m - 2], IB[m - 2:m - 1], IB[m - 1:]
+    return e0, mu, c, G, frames, nu, w, info, chk, model, off, tau, bad, ks
 
 
 def step_buffers(k: int, n: int, ntau: int) -> tuple[np.ndarray, np.ndarray]:
-    """(FB, IB) of ``step_views`` for k contacts, n forces and ntau x_tau, zeroed."""
-    return (np.zeros(n + 2 * k + 6 * n + 9 * k + 12 + kkt.INFO_SIZE + CHECK_SIZE),
-            np.zeros(2 * k + 2 + ntau, dtype=np.int64))
+    """(FB, IB) of ``step_views`` for k contacts, n forces and ntau x_tau, zeroed but IB's
+    last slot: k."""
+    IB = np.zeros(2 * k + 3 + ntau, dtype=np.int64)
+    IB[-1] = k
+    return np.zeros(n + 2 * k + 6 * n + 9 * k + 12 + kkt.INFO_SIZE + CHECK_SIZE), IB
 
 
 @njit(cache=True)
 def step_packed(P, N, T, f_o, x, tol, max_iter, t_end, FB, IB, forces):
     """``control_step`` with its fixed and work arrays packed (``step_views``): eleven
-    arguments instead of 23, for the dispatch of a call per control step."""
-    k, n = P.shape[0], x.shape[0]
-    e0, mu, c, G, frames, nu, w, info, chk, model, off, tau, bad = step_views(FB, IB, k, n)
-    return control_step(P, N, T, f_o, e0, model, mu, c, off, tau, x, tol, max_iter, t_end,
+    arguments instead of 23, for the dispatch of a call per control step.  Returns
+    (control_step's code, or BAD_SHAPE where an array's shape is not the buffers', Newton
+    steps, phi(x), the compiled check of an optimal claim holds)."""
+    k, n = IB[IB.shape[0] - 1], x.shape[0]
+    if not (P.shape == (k, 3) and N.shape == (k, 3) and T.shape == (k, 3)
+            and f_o.shape[0] == 6 and forces.shape == (k, 4)):
+        return BAD_SHAPE, 0, np.inf, False
+    e0, mu, c, G, frames, nu, w, info, chk, model, off, tau, bad, _ = step_views(FB, IB, k, n)
+    code = control_step(P, N, T, f_o, e0, model, mu, c, off, tau, x, tol, max_iter, t_end,
                         G, frames, bad, np.empty((0, n)), nu, w, info, chk, forces)
+    holds = code == OK and info[kkt.I_STATUS] == kkt.OPTIMAL and chk[I_VERDICT] == HOLDS
+    return code, int(info[kkt.I_ITER]), chk[I_PHI], holds
+
+
+def only_compiled_steps(FB: np.ndarray, IB: np.ndarray, n: int) -> None:
+    """Compile (or load) ``step_packed`` for C-contiguous float64 arrays, then let it
+    compile no other signature: a call with other arrays (a list, float32, Fortran order,
+    read-only, strided) raises TypeError at once, and the controller copies them, instead
+    of compiling step_packed anew for half a minute in the middle of a control loop."""
+    if not step_packed.signatures:
+        k = int(IB[-1])
+        z = np.zeros((k, 3))  # (zero normals: step_packed returns BAD_NORMAL at once)
+        step_packed(z, z, z, np.zeros(6), np.zeros(n), 1.0, 1, math.inf, FB.copy(),
+                    IB.copy(), np.empty((k, 4)))
+    step_packed.disable_compile()
 
 
 @njit(cache=True)

@@ -3,7 +3,7 @@ indices): what the compiled paths and the harness's measure take instead of Cont
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import TYPE_CHECKING
 
@@ -28,6 +28,16 @@ class Flat:
     c: np.ndarray  # (k,) mu / mu_t for SFCE, else 0
     off: np.ndarray  # (k + 1,) int64 offsets of x_i
     tau: np.ndarray  # indices of the x_tau components
+    #: (mu, c) and (model, off, tau) end to end: kernels.control.solve_packed's two arrays
+    floats: np.ndarray = field(init=False, repr=False)
+    ints: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        for name, parts in (("floats", (self.mu, self.c)),
+                            ("ints", (self.model, self.off, self.tau))):
+            packed = np.concatenate(parts)
+            packed.setflags(write=False)
+            object.__setattr__(self, name, packed)
 
 
 @lru_cache(maxsize=256)

@@ -25,14 +25,31 @@ from gfobench.errors import GfobenchError, InvalidProblem
 from gfobench.kernels import claims as kclaims
 from gfobench.kernels import grasp as kgrasp
 from gfobench.kernels import kkt
-from gfobench.kernels.control import BAD_WRENCH, step_buffers, step_packed, step_views
+from gfobench.kernels.control import (
+    BAD_SHAPE,
+    BAD_WRENCH,
+    only_compiled_steps,
+    step_buffers,
+    step_packed,
+    step_views,
+)
 from gfobench.problems.contact import Contact, ContactModel, numeric_array, parse_model
 from gfobench.problems.flat import of_contacts
 from gfobench.problems.problem import GraspProblem, _numbers
 
 _F64 = np.dtype(np.float64)  # (builtin dtypes are singletons: ``a.dtype is _F64``)
-_I_STATUS, _I_ITER, _I_PHI, _I_VERDICT = kkt.I_STATUS, kkt.I_ITER, kclaims.I_PHI, kclaims.I_VERDICT
-_OPTIMAL, _HOLDS, _STATUS_OPTIMAL = kkt.OPTIMAL, kclaims.HOLDS, Status.OPTIMAL
+_ND, _SIX = np.ndarray, (6,)
+#: the ``ndarray.flags.num`` bits of an array the compiled step takes as it is: C-contiguous,
+#: aligned, writeable (any other layout is another numba type: step_packed compiled anew,
+#: half a minute, in the middle of a control loop; such arrays are copied first)
+_CAW = 0x0001 | 0x0100 | 0x0400
+
+
+def _ready(a: np.ndarray) -> np.ndarray:
+    """``a`` (float) as the compiled step takes it: C-contiguous, aligned, writeable."""
+    return np.require(a, _F64, ("C", "A", "W"))
+_I_STATUS, _I_ITER, _I_PHI = kkt.I_STATUS, kkt.I_ITER, kclaims.I_PHI
+_STATUS_OPTIMAL = Status.OPTIMAL
 _OK = kgrasp.OK
 _FIELD = {kgrasp.BAD_POSITION: "position (finite, |value| <= 1e9 m)",
           kgrasp.BAD_NORMAL: "normal (finite, nonzero)",
@@ -125,16 +142,17 @@ class GraspController:
         # the two buffers of kernels.control.step_packed (a call of eleven arguments)
         self._fb, self._ib = step_buffers(k, self.n, fl.tau.shape[0])
         (self._e0, self._mu, self._c, self._G, self._frames, self._nu, self._w, self._info,
-         self._chk, self._model, self._off, self._tau, self._bad) = step_views(
+         self._chk, self._model, self._off, self._tau, self._bad, _) = step_views(
             self._fb, self._ib, k, self.n)
         self._model[:], self._off[:], self._tau[:] = fl.model, fl.off, fl.tau
         self._mu[:], self._c[:] = fl.mu, fl.c
         self._no_tangents = np.full((k, 3), np.nan)
-        self._shape = (k, 3)
         self.normal_index = self._off[:-1] + np.array([m.normal_slot for m in self.models])
         self.x_prev: np.ndarray | None = None
         self._like: GraspProblem | None = None  # the generic path's template problem
         self.fast = isinstance(self.solver, MaxDetKKT) and not self.solver.options["record"]
+        if self.fast:
+            only_compiled_steps(self._fb, self._ib, self.n)
         if self.e0 is not None:
             self._e0[:] = self.e0
         else:
@@ -149,40 +167,29 @@ class GraspController:
 
     def _arrays(self, positions: object, normals: object, tangents: object
                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        shape = self._shape
-        if (type(positions) is np.ndarray and type(normals) is np.ndarray
-                and positions.dtype is _F64 and normals.dtype is _F64
-                and positions.shape == shape and normals.shape == shape):
-            if tangents is None:
-                return positions, normals, self._no_tangents
-            if (type(tangents) is np.ndarray and tangents.dtype is _F64
-                    and tangents.shape == shape):
-                return positions, normals, tangents
+        """The contact arrays checked (named errors) and ready for the compiled step."""
         out = []
         for name, v in (("positions", positions), ("normals", normals),
                         ("tangents", tangents)):
-            if v is None:
+            if v is None and name == "tangents":
                 out.append(self._no_tangents)
                 continue
             a = numeric_array(v, name)
             if a.shape != (self.k, 3):
                 raise InvalidProblem(f"{name} must be {self.k} x 3 (one row per contact), "
                                      f"got shape {a.shape}")
-            out.append(a)
+            out.append(_ready(a))
         return out[0], out[1], out[2]
 
     def _wrench(self, wrench: object) -> np.ndarray:
-        """The wrench as a float64 6-vector (as given when it is one), checked."""
-        if type(wrench) is np.ndarray and wrench.dtype is _F64 and wrench.shape == (6,):
-            return wrench
+        """The wrench as a float64 6-vector, checked, ready for the compiled step."""
         f = numeric_array(wrench, "wrench")
-        if f.shape != (6,):
+        if f.shape != _SIX:
             raise InvalidProblem(f"wrench must be 6 finite numbers, got {wrench!r:.80}")
-        return f
+        return _ready(f)
 
-    def _judged_step(self, t0: float, code: int, P: np.ndarray, N: np.ndarray,
-                     T: np.ndarray, f: np.ndarray, wrench: object,
-                     forces: np.ndarray) -> ControlStep:
+    def _judged_step(self, t0: float, code: int, P: object, N: object, T: object,
+                     f: object, wrench: object, forces: np.ndarray) -> ControlStep:
         """The compiled step's outcome other than optimal-and-holds: a bad-data error, or
         the claim judged (``maxdet_kkt.judged``)."""
         if code != kgrasp.OK:
@@ -230,40 +237,59 @@ class GraspController:
         ``out``: a (k, 4) float array to receive the world-frame forces (else the
         controller's own, overwritten by the next step on the compiled path)."""
         t0 = time.perf_counter()
-        shape = self._shape
-        if (self.fast and out is None and tangents is None and type(positions) is np.ndarray
-                and type(normals) is np.ndarray and type(wrench) is np.ndarray
-                and positions.dtype is _F64 and normals.dtype is _F64
-                and wrench.dtype is _F64 and positions.shape == shape
-                and normals.shape == shape and wrench.shape == (6,)):  # the common call
-            P, N, T, f, forces = positions, normals, self._no_tangents, wrench, self._forces
-        else:
+        if not self.fast:
             P, N, T = self._arrays(positions, normals, tangents)
-            if out is not None and not (isinstance(out, np.ndarray)
-                                        and out.shape == (self.k, 4)
-                                        and out.dtype == np.float64):
-                raise InvalidProblem(f"out must be a ({self.k}, 4) float64 array")
-            if not self.fast:
-                return self._generic_step(t0, P, N, T, wrench, out)
-            f = self._wrench(wrench)
-            forces = self._forces if out is None else out
-        # the compiled path: one call (kernels.control.step_packed), the common outcome
-        # (optimal, the claim's compiled check holds: judged's first case) returned here
+            self._check_out(out)
+            return self._generic_step(t0, P, N, T, wrench, out)
+        # the compiled path: one call (kernels.control.step_packed, which checks the shapes;
+        # numba's dispatch the types: only C-contiguous float64 arrays, else TypeError),
+        # the common outcome (optimal, the claim's compiled check holds) returned here
         x, xp, tl = self._x, self.x_prev, self.time_limit
         if xp is None:
             x[:] = 0.0
         elif xp is not x:  # a start given from outside (x_prev is x: the last step)
             x[:] = xp
-        code = step_packed(P, N, T, f, x, self._default_tol, self._default_iter,
-                           math.inf if tl is None else t0 + tl, self._fb, self._ib, forces)
+        tg = self._no_tangents if tangents is None else tangents
+        forces = self._forces if out is None else out
+        try:
+            code, it, phi, holds = step_packed(positions, normals, tg, wrench, x,
+                                               self._default_tol, self._default_iter,
+                                               math.inf if tl is None else t0 + tl,
+                                               self._fb, self._ib, forces)
+        except TypeError:  # lists, other dtypes or layouts: checked, copied, stepped
+            return self._converted_step(t0, positions, normals, wrench, tangents, out)
+        if holds:
+            self._epoch += 1
+            self.x_prev = x
+            return ControlStep(x, forces, _STATUS_OPTIMAL, it, phi, time.perf_counter() - t0,
+                               "", None, (self, self._epoch, self._info.tolist(), None))
+        if code == BAD_SHAPE:  # the named error of the field
+            return self._converted_step(t0, positions, normals, wrench, tangents, out)
         if code == _OK:
             self._epoch += 1
-            chk, il = self._chk, self._info.tolist()  # (il: the message's, read later)
-            if il[_I_STATUS] == _OPTIMAL and chk[_I_VERDICT] == _HOLDS:
-                self.x_prev = x
-                return ControlStep(x, forces, _STATUS_OPTIMAL, int(il[_I_ITER]),
-                                   float(chk[_I_PHI]), time.perf_counter() - t0, "", None,
-                                   (self, self._epoch, il, None))
+        return self._judged_step(t0, code, positions, normals, tg, wrench, wrench, forces)
+
+    def _check_out(self, out: object) -> None:
+        if out is not None and not (type(out) is _ND and out.shape == (self.k, 4)
+                                    and out.dtype is _F64 and out.flags.num & _CAW == _CAW):
+            raise InvalidProblem(f"out must be a C-contiguous, writeable ({self.k}, 4) "
+                                 "float64 array")
+
+    def _converted_step(self, t0: float, positions: object, normals: object,
+                        wrench: object, tangents: object, out: np.ndarray | None
+                        ) -> ControlStep:
+        """A compiled step of arrays the kernel does not take as given: checked (the
+        field named in the error) and copied as C-contiguous float64 arrays."""
+        P, N, T = self._arrays(positions, normals, tangents)
+        self._check_out(out)
+        f = self._wrench(wrench)
+        forces = self._forces if out is None else out
+        code, it, phi, holds = step_packed(P, N, T, f, self._x, self._default_tol,
+                                           self._default_iter, math.inf if self.time_limit
+                                           is None else t0 + self.time_limit, self._fb,
+                                           self._ib, forces)
+        if code == _OK:
+            self._epoch += 1
         return self._judged_step(t0, code, P, N, T, f, wrench, forces)
 
     def _generic_step(self, t0: float, P: np.ndarray, N: np.ndarray, T: np.ndarray,
