@@ -141,6 +141,18 @@ def test_solve_batch_from_stacked_arrays_and_on_every_core():
     assert serial.objective[40] == pytest.approx(gfobench.reference_optimum(p).phi, abs=1e-5)
     with pytest.raises(InvalidProblem, match="template"):
         solve_batch(positions=P, normals=N, wrenches=F)
+    # read-only and Fortran-ordered arrays: the same forces, no new compiled signature
+    from gfobench.kernels.control import solve_many
+
+    signatures = len(solve_many.signatures)
+    frozen = [a.copy() for a in (P, N, F, T)]
+    for a in frozen:
+        a.setflags(write=False)
+    for args in (frozen, [np.asfortranarray(a) for a in (P, N, F, T)]):
+        got = solve_batch(template=traj.problem(0), positions=args[0], normals=args[1],
+                          wrenches=args[2], tangents=args[3])
+        np.testing.assert_array_equal(got.x, serial.x)
+    assert len(solve_many.signatures) == signatures
 
 
 # -- the harness's claim check on the compiled paths ------------------------------------------

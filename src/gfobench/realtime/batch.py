@@ -206,10 +206,12 @@ def _solve_arrays(algorithm, positions, normals, wrenches, tangents, template, t
     if not isinstance(template, GraspProblem):
         raise InvalidProblem("solve_batch: template must be a GraspProblem")
     try:
-        P, N, F = (np.ascontiguousarray(a, dtype=float) for a in (positions, normals,
-                                                                   wrenches))
-        T = np.full(P.shape, np.nan) if tangents is None else np.ascontiguousarray(
-            tangents, dtype=float)
+        # C-contiguous, aligned and writeable: any other array is another numba type (the
+        # batch kernel compiled anew, half a minute)
+        P, N, F = (np.require(np.asarray(a, dtype=float), requirements=("C", "A", "W"))
+                   for a in (positions, normals, wrenches))
+        T = np.full(P.shape, np.nan) if tangents is None else np.require(
+            np.asarray(tangents, dtype=float), requirements=("C", "A", "W"))
     except (TypeError, ValueError):
         raise InvalidProblem("solve_batch: positions, normals, wrenches and tangents must "
                              "be arrays of numbers") from None
