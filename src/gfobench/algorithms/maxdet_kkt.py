@@ -135,7 +135,9 @@ class MaxDetKKT(Solver):
             "history", "_message")
 
     def setup(self, problem: GraspProblem) -> Flat:
-        return self.cached_offline(problem, flatten)
+        """The contact models' kernel arrays: ``problem.flat``, kept on the problem and
+        shared by equal model lists (no per-instance cache, no hash of the model key)."""
+        return problem.flat
 
     def _kernel(self, problem: GraspProblem, fl: Flat, start: np.ndarray | None, tol: float,
                 max_iter: int, t_end: float, rec: np.ndarray = _NO_RECORD
@@ -160,7 +162,7 @@ class MaxDetKKT(Solver):
         """``Solver.solve`` in one compiled call: where the kernel's own check of the claim
         (kernels.claims.verdict, the rule of ``algorithms.claims.refuted``) says it holds,
         the result is built at once; anything else goes through ``Solver.solve``'s judge."""
-        if self.options["record"] or alarm.armed(time_limit):
+        if time_limit is not None and alarm.armed(time_limit) or self.options["record"]:
             return super().solve(problem, start=start, tol=tol, max_iter=max_iter,
                                  time_limit=time_limit)
         tol, max_iter, time_limit = solve_limits(tol, max_iter, time_limit, self.default_tol,

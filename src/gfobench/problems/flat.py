@@ -41,7 +41,8 @@ class Flat:
 
 
 @lru_cache(maxsize=256)
-def _flatten(model_key: tuple) -> Flat:
+def flat_of_key(model_key: tuple) -> Flat:
+    """The arrays of a ``model_key`` (GraspProblem.model_key: models, mu, mu_t)."""
     models, mu_k, mut_k = model_key
     model = np.array([cones.MODEL_CODE[m.value] for m in models], dtype=np.int64)
     mu = np.array(mu_k, dtype=float)
@@ -57,18 +58,18 @@ def _flatten(model_key: tuple) -> Flat:
 
 
 def flatten(problem: GraspProblem) -> Flat:
-    """The kernel arrays of the problem's contact models (shared by equal model lists)."""
-    return _flatten(problem.model_key)
+    """The kernel arrays of the problem's contact models (``problem.flat``, kept on it)."""
+    return problem.flat
 
 
 def of_contacts(contacts: Sequence[Contact]) -> Flat:
     """The arrays of a contact list: ``flatten`` of any problem with these contacts."""
-    return _flatten(model_key_of(contacts))
+    return flat_of_key(model_key_of(contacts))
 
 
 def of_models(models: tuple) -> Flat:
     """The arrays of a list of contact models whatever their friction: ``model``, ``off``
     and ``tau`` (``mu`` and ``c`` are placeholders: 0.5, and 0.5 m^-1 for SFCE)."""
     sfce = [m.value == "SFCE" for m in models]
-    return _flatten((tuple(models), (0.5,) * len(models),
+    return flat_of_key((tuple(models), (0.5,) * len(models),
                      tuple(1.0 if s else None for s in sfce)))

@@ -18,6 +18,7 @@ from gfobench.problems.contact import (
     flush_tiny,
     model_key_of,
 )
+from gfobench.problems.flat import Flat, flat_of_key
 from gfobench.problems.grasp import (
     BlockLMI,
     Reduction,
@@ -144,7 +145,7 @@ class GraspProblem:
 
     #: derived data that depends only on the contact models and e0 (``moved``)
     _MODEL_DATA = ("models", "mu", "mu_t", "model_key", "lmi", "normal_index",
-                   "torsion_index", "weights")
+                   "torsion_index", "weights", "n", "flat")
 
     def moved(self, positions: np.ndarray, frames: np.ndarray, G: np.ndarray,
               wrench: object, tangents: bool = False) -> GraspProblem:
@@ -199,13 +200,15 @@ class GraspProblem:
     def lmi(self) -> BlockLMI:
         return block_lmi(*self.model_key)
 
-    @property
+    @cached_property
     def n(self) -> int:
         """Forces: the sum of the contacts' sizes (1, 3, 4); no LMI structure built."""
-        n = self.__dict__.get("_n")
-        if n is None:
-            n = self.__dict__["_n"] = sum(c.model.size for c in self.contacts)
-        return n
+        return sum(c.model.size for c in self.contacts)
+
+    @cached_property
+    def flat(self) -> Flat:
+        """The contact models as the kernels' flat arrays (shared by equal model lists)."""
+        return flat_of_key(self.model_key)
 
     @cached_property
     def normal_index(self) -> np.ndarray:
