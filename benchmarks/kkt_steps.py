@@ -22,7 +22,6 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from gfobench.kernels import kkt, units
-from gfobench.problems.flat import flatten
 from gfobench.problems.generators import generate
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -47,7 +46,7 @@ def old_units(rev: str):
 
 def kernel(mod, p, repeats: int) -> tuple[int, float, int]:
     """(steps, median seconds, status) of mod.solve on p from x = 0."""
-    fl = flatten(p)
+    fl = p.flat
     args = (p.G, p.wrench, p.weights, p.positions, fl.model, fl.mu, fl.c, fl.off, fl.tau)
     rec, nu, w, info = np.empty((0, 0)), np.empty(6), np.empty(6), np.zeros(kkt.INFO_SIZE)
     x = np.zeros(p.n)

@@ -22,7 +22,6 @@ import gfobench
 from gfobench import algorithms
 from gfobench.algorithms.maxdet_kkt import MaxDetKKT
 from gfobench.kernels import kkt, units
-from gfobench.problems.flat import flatten
 from gfobench.problems.generators import generate
 
 
@@ -38,7 +37,7 @@ def median_time(fn, repeats: int) -> float:
 
 def kernel_call(p):
     """units.solve on the problem's arrays: the kernel without the Python layer."""
-    fl = flatten(p)
+    fl = p.flat
     args = (p.G, p.wrench, p.weights, p.positions, fl.model, fl.mu, fl.c, fl.off, fl.tau)
     rec, nu, w, info = np.empty((0, 0)), np.empty(6), np.empty(6), np.zeros(kkt.INFO_SIZE)
     x = np.zeros(p.n)

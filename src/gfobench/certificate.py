@@ -13,7 +13,6 @@ import numpy as np
 
 from gfobench.kernels.claims import CERT_ROUND, CERT_RTOL, certificate_holds
 from gfobench.problems.contact import ContactModel
-from gfobench.problems.flat import flatten
 from gfobench.problems.problem import GraspProblem
 
 RTOL = CERT_RTOL  # the dual-cone slack of G^T w relative to its scale (kernels.claims)
@@ -52,7 +51,7 @@ def check_certificate(problem: GraspProblem, w: np.ndarray, rtol: float = RTOL) 
     w = np.asarray(w, dtype=float)
     if w.shape != (6,):
         return False
-    fl = flatten(problem)
+    fl = problem.flat
     return bool(certificate_holds(problem.G, problem.wrench, fl.model, fl.mu, fl.c, fl.off,
                                   w, rtol, ROUND))
 

@@ -59,11 +59,10 @@ def test_the_compiled_solve_checks_its_own_certificate():
         certificate_holds,
     )
     from gfobench.kernels.control import solve_checked
-    from gfobench.problems.flat import flatten
 
     count = 0
     for p in generate("infeasible", 15, seed=11) + [q for _, q in wide_grasps(80, seed=2)]:
-        fl = flatten(p)
+        fl = p.flat
         x, nu, w = np.zeros(p.n), np.empty(6), np.empty(6)
         info, chk = np.empty(kkt.INFO_SIZE), np.empty(CHECK_SIZE)
         solve_checked(p.G, p.wrench, p.weights, p.positions, fl.model, fl.mu, fl.c, fl.off,

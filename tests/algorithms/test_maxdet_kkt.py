@@ -167,9 +167,8 @@ def test_wrench_outside_range_of_g_is_certified_by_null_g_transpose(solver):
     # the kernel writes every info slot on that early return too (a NaN-filled info, as
     # an np.empty one may be, comes back finite: its message reads them)
     from gfobench.kernels import kkt, units
-    from gfobench.problems.flat import flatten
 
-    fl, info = flatten(p), np.full(kkt.INFO_SIZE, np.nan)
+    fl, info = p.flat, np.full(kkt.INFO_SIZE, np.nan)
     units.solve(p.G, p.wrench, p.weights, p.positions, fl.model, fl.mu, fl.c, fl.off,
                 fl.tau, np.zeros(p.n), 1e-9, 100, np.empty((0, p.n)), np.empty(6),
                 np.empty(6), info, np.inf)
@@ -295,3 +294,22 @@ def test_every_scaling_grasp_reaches_the_reference_optimum():
         r = gfobench.solve(p, "maxdet-kkt", tol=1e-9)
         v = verify(p, r, reference_optimum(p), tol=1e-9)
         assert r.status == "optimal" and v.verified, (p.name, r.message)
+
+
+def test_a_pickled_problem_solves_through_the_compiled_signature_it_had():
+    """A problem pickled after a solve (its Flat kept in it, as a worker process receives
+    it) unpickles with read-only Flat arrays: the same numba types, so no new compile of
+    solve_packed (tens of seconds inside a timed solve), and the same forces."""
+    import pickle
+
+    from gfobench.kernels.control import solve_packed
+
+    p = generate("random", 1, 5, fingers=(4,))[0]
+    want = gfobench.solve(p)
+    q = pickle.loads(pickle.dumps(p))
+    assert "flat" in q.__dict__
+    assert not any(a.flags.writeable for a in vars(q.flat).values())
+    signatures = len(solve_packed.signatures)
+    got = gfobench.solve(q)
+    assert len(solve_packed.signatures) == signatures
+    np.testing.assert_array_equal(got.x, want.x)

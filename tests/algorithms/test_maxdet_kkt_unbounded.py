@@ -11,7 +11,6 @@ from gfobench.algorithms.base import RunOutput, Solver, Status
 from gfobench.certificate import check_certificate, check_ray
 from gfobench.kernels import dual_start, units
 from gfobench.problems.contact import Contact
-from gfobench.problems.flat import flatten
 from gfobench.problems.generators import generate
 from gfobench.problems.problem import GraspProblem
 from gfobench.reliability.judge import judge, reference_info
@@ -182,7 +181,7 @@ def test_dual_start_kernel_finds_a_strict_start_or_a_ray():
     cases.append(pinch(np.array([0, 0, -2.0, 0, 0, 1.0])))
     found = 0
     for q in cases:
-        fl = flatten(q)
+        fl = q.flat
         A = units.reduced(q.G)
         nu, d = np.zeros(6), np.zeros(q.n)
         code = dual_start.find(A, q.weights.copy(), fl.model, fl.mu, fl.c, fl.off, nu, d)

@@ -236,13 +236,12 @@ def test_batch_downgrades_a_refuted_claim(monkeypatch):
 
 def test_packed_step_equals_control_step_and_its_views_tile_the_buffers():
     """step_packed (the controller's call) gives control_step's outputs bit for bit on the
-    arrays of the step's GraspProblem (flatten, weights: not the controller's views), the
+    arrays of the step's GraspProblem (problem.flat, weights: not the controller's views), the
     controller's step reaches the reference optimum, and step_views cuts FB and IB into
     disjoint views that cover them exactly."""
     from gfobench.kernels import kkt
     from gfobench.kernels.claims import CHECK_SIZE, HOLDS, I_PHI, I_VERDICT
     from gfobench.kernels.control import control_step, step_buffers, step_packed, step_views
-    from gfobench.problems.flat import flatten
 
     models = ["SFCE", "FPC", "PCWF", "SFCE"]
     hand = GraspController(models, [0.4, 0.6, 0.5, 0.7], mu_torsion=[0.02, None, None, 0.01])
@@ -267,7 +266,7 @@ def test_packed_step_equals_control_step_and_its_views_tile_the_buffers():
         c1, it1, phi1, holds1 = step_packed(P, N, T, f, x1, 1e-6, 100, np.inf, fb2, ib2, F1)
         info, chk = step_views(fb2, ib2, k, n)[7:9]
         p = hand.problem(P, N, f)
-        fl = flatten(p)
+        fl = p.flat
         G, frames, bad = np.empty((6, n)), np.empty((k, 3, 3)), np.zeros(1, np.int64)
         nu, w, info2, chk2 = (np.empty(6), np.empty(6), np.zeros(kkt.INFO_SIZE),
                               np.empty(CHECK_SIZE))
@@ -324,6 +323,13 @@ def test_a_step_takes_any_array_layout_through_the_one_compiled_signature():
             np.testing.assert_array_equal(got.x, x)
             np.testing.assert_array_equal(got.forces, forces)
     assert len(step_packed.signatures) == signatures
-    for bad in (np.asfortranarray(np.empty((3, 4))), read_only(np.empty((3, 4)))):
+    for bad in (np.asfortranarray(np.empty((3, 4))), read_only(np.empty((3, 4))),
+                np.empty((3, 5))):
         with pytest.raises(InvalidProblem, match="out must be a C-contiguous, writeable"):
             hand.step(P, N, traj.wrench, T, out=bad)
+    # C float64 arrays of the wrong shape: the kernel's BAD_SHAPE, then the named error
+    with pytest.raises(InvalidProblem, match="wrench must be 6"):
+        hand.step(P, N, np.ones(7), T)
+    with pytest.raises(InvalidProblem, match="normals must be 3 x 3"):
+        hand.step(P, np.ones((3, 2)), traj.wrench, T)
+    assert len(step_packed.signatures) == signatures

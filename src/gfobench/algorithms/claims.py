@@ -42,7 +42,6 @@ from gfobench.kernels.claims import (  # noqa: F401  (the one table of tolerance
     VERIFY_GAP_RTOL,
     VERIFY_GAP_TOL,
 )
-from gfobench.problems.flat import flatten
 from gfobench.problems.problem import GraspProblem
 
 REFINEMENTS = 4  # refinements of the multipliers nu in the gap bound (each shrinks nu's error)
@@ -62,7 +61,7 @@ def _rows(problem: GraspProblem) -> np.ndarray:
 def measures(problem: GraspProblem, x: np.ndarray) -> tuple[float, float, float, float]:
     """(phi(x), lambda_min(Q(x)), relative balance residual, max |diag Q(x)|) in one
     compiled call (``kernels.claims.measure``, the kernel the compiled paths call too)."""
-    fl = flatten(problem)
+    fl = problem.flat
     out = np.empty(4)
     kclaims.measure(problem.G, problem.wrench, problem.positions, problem.weights, fl.model,
                     fl.mu, fl.c, fl.off, np.ascontiguousarray(x, dtype=float), out)
@@ -74,7 +73,7 @@ def checked(problem: GraspProblem, x: np.ndarray, nu: np.ndarray, tol: float = 0
     """``measures``, the gap bound from the multipliers nu of the claim and the verdict of a
     strict max-det claim at ``tol`` (slots ``kernels.claims.I_*``):
     ``kernels.claims.check``, one O(contacts) pass."""
-    fl = flatten(problem)
+    fl = problem.flat
     out = np.empty(kclaims.CHECK_SIZE)
     kclaims.check(problem.G, problem.wrench, problem.positions, problem.weights, fl.model,
                   fl.mu, fl.c, fl.off, np.ascontiguousarray(x, dtype=float),
@@ -95,7 +94,7 @@ def gap_bound(problem: GraspProblem, x: np.ndarray) -> float:
     invariant; moment rows are divided by L for the pseudo-inverse, whose range(R G) is
     taken from R G's own singular values above RANK_RTOL).  Needs no multipliers: the
     fallback of ``gap_refuted`` when the claim's own multipliers do not bound the gap."""
-    fl = flatten(problem)
+    fl = problem.flat
     try:
         return float(kclaims.gap_bound(problem.G, _rows(problem), problem.wrench,
                                        problem.weights, fl.model, fl.mu, fl.c, fl.off,

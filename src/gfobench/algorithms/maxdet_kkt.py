@@ -27,7 +27,7 @@ from gfobench.certificate import W_REFUTED, certificate_refuted
 from gfobench.kernels import kkt, units
 from gfobench.kernels.claims import HOLDS, I_VERDICT
 from gfobench.kernels.control import PACKED_EXTRA, packed_views, solve_packed
-from gfobench.problems.flat import Flat, flatten
+from gfobench.problems.flat import Flat
 from gfobench.problems.problem import GraspProblem
 
 KKT_MESSAGES = {
@@ -69,7 +69,7 @@ _NO_RECORD = np.empty((0, 0))
 
 def unbounded_ray(problem: GraspProblem) -> np.ndarray | None:
     """The certificate of kkt.UNBOUNDED: dual phase I's ray d (units.ray), or None."""
-    fl, ray = flatten(problem), np.empty(problem.n)
+    fl, ray = problem.flat, np.empty(problem.n)
     ok = units.ray(problem.G, problem.wrench, problem.weights, problem.positions, fl.model,
                    fl.mu, fl.c, fl.off, fl.tau, ray)
     return ray if ok else None

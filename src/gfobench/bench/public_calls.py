@@ -54,7 +54,6 @@ from gfobench.bench.store.storage import write_json
 from gfobench.kernels import kkt, units
 from gfobench.kernels.control import step_packed
 from gfobench.problems.contact import Contact
-from gfobench.problems.flat import flatten
 from gfobench.problems.generators import generate
 from gfobench.problems.problem import GraspProblem
 from gfobench.problems.trajectory import Trajectory, trajectory
@@ -72,7 +71,7 @@ def with_model(p: GraspProblem, model: str) -> GraspProblem:
 
 
 def kernel_of(p: GraspProblem) -> Callable[[], object]:
-    fl = flatten(p)
+    fl = p.flat
     args = (p.G, p.wrench, p.weights, p.positions, fl.model, fl.mu, fl.c, fl.off, fl.tau)
     rec, nu, w, info = np.empty((0, 0)), np.empty(6), np.empty(6), np.zeros(kkt.INFO_SIZE)
     x = np.zeros(p.n)

@@ -60,7 +60,8 @@ def solve_packed(G, f_o, e0, P, floats, ints, warm, tol, max_iter, t_end, rec, o
     model, off, tau) and every output in one array ``out`` (``packed_views``): twelve
     arguments instead of 18, one allocation, for the dispatch of ``Solver.solve``.  x =
     out[:n] is the start when ``warm`` and it is finite (else 0).  Returns (status code,
-    Newton steps, phi(x), the compiled check of an optimal claim holds)."""
+    Newton steps, phi(x), the compiled check holds: chk's verdict, for an optimal claim its
+    gap bound, for an infeasible one its certificate w)."""
     k, n = P.shape[0], G.shape[1]
     x, nu, w, info, chk = packed_views(out, n)
     for q in range(n):
@@ -117,18 +118,26 @@ def step_buffers(k: int, n: int, ntau: int) -> tuple[np.ndarray, np.ndarray]:
     last slot: k."""
     IB = np.zeros(2 * k + 3 + ntau, dtype=np.int64)
     IB[-1] = k
-    return np.zeros(n + 2 * k + 6 * n + 9 * k + 12 + kkt.INFO_SIZE + CHECK_SIZE), IB
+    return np.zeros(fb_size(k, n)), IB
+
+
+@njit(cache=True)
+def fb_size(k, n):
+    """The length of ``step_views``'s FB for k contacts and n forces."""
+    return 7 * n + 11 * k + 12 + kkt.INFO_SIZE + CHECK_SIZE
 
 
 @njit(cache=True)
 def step_packed(P, N, T, f_o, x, tol, max_iter, t_end, FB, IB, forces):
     """``control_step`` with its fixed and work arrays packed (``step_views``): eleven
     arguments instead of 23, for the dispatch of a call per control step.  Returns
-    (control_step's code, or BAD_SHAPE where an array's shape is not the buffers', Newton
-    steps, phi(x), the compiled check of an optimal claim holds)."""
+    (control_step's code, or BAD_SHAPE where an array's shape (x's and FB's included) is
+    not the one of the buffers, Newton steps, phi(x), the claim is optimal and its compiled
+    check holds)."""
     k, n = IB[IB.shape[0] - 1], x.shape[0]
     if not (P.shape == (k, 3) and N.shape == (k, 3) and T.shape == (k, 3)
-            and f_o.shape[0] == 6 and forces.shape == (k, 4)):
+            and f_o.shape[0] == 6 and forces.shape == (k, 4) and n == IB[2 * k]
+            and FB.shape[0] == fb_size(k, n)):
         return BAD_SHAPE, 0, np.inf, False
     e0, mu, c, G, frames, nu, w, info, chk, model, off, tau, bad, _ = step_views(FB, IB, k, n)
     code = control_step(P, N, T, f_o, e0, model, mu, c, off, tau, x, tol, max_iter, t_end,
@@ -142,11 +151,11 @@ def only_compiled_steps(FB: np.ndarray, IB: np.ndarray, n: int) -> None:
     compile no other signature: a call with other arrays (a list, float32, Fortran order,
     read-only, strided) raises TypeError at once, and the controller copies them, instead
     of compiling step_packed anew for half a minute in the middle of a control loop."""
-    if not step_packed.signatures:
-        k = int(IB[-1])
-        z = np.zeros((k, 3))  # (zero normals: step_packed returns BAD_NORMAL at once)
-        step_packed(z, z, z, np.zeros(6), np.zeros(n), 1.0, 1, math.inf, FB.copy(),
-                    IB.copy(), np.empty((k, 4)))
+    k = int(IB[-1])
+    z = np.zeros((k, 3))  # (zero normals: step_packed returns BAD_NORMAL at once)
+    step_packed.disable_compile(False)
+    step_packed(z, z, z, np.zeros(6), np.zeros(n), 1.0, 1, math.inf, FB.copy(), IB.copy(),
+                np.empty((k, 4)))
     step_packed.disable_compile()
 
 

@@ -16,7 +16,6 @@ if TYPE_CHECKING:
     from collections.abc import Sequence
 
     from gfobench.problems.contact import Contact
-    from gfobench.problems.problem import GraspProblem
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,6 +38,13 @@ class Flat:
             packed.setflags(write=False)
             object.__setattr__(self, name, packed)
 
+    def __setstate__(self, state: dict[str, np.ndarray]) -> None:
+        """Unpickled read-only, as built: a writeable array is another numba type, and a
+        worker process would compile the kernels anew for it."""
+        for a in state.values():
+            a.setflags(write=False)
+        self.__dict__.update(state)
+
 
 @lru_cache(maxsize=256)
 def flat_of_key(model_key: tuple) -> Flat:
@@ -57,13 +63,8 @@ def flat_of_key(model_key: tuple) -> Flat:
     return Flat(model, mu, c, off, tau)
 
 
-def flatten(problem: GraspProblem) -> Flat:
-    """The kernel arrays of the problem's contact models (``problem.flat``, kept on it)."""
-    return problem.flat
-
-
 def of_contacts(contacts: Sequence[Contact]) -> Flat:
-    """The arrays of a contact list: ``flatten`` of any problem with these contacts."""
+    """The arrays of a contact list: ``problem.flat`` of any problem with these contacts."""
     return flat_of_key(model_key_of(contacts))
 
 

@@ -28,7 +28,6 @@ from gfobench.kernels import cones, kkt
 from gfobench.kernels.control import solve_many, solve_many_parallel
 from gfobench.kernels.grasp import OK
 from gfobench.problems.contact import Contact, ContactModel
-from gfobench.problems.flat import flatten
 from gfobench.problems.problem import GraspProblem
 
 #: status names indexed by the kernel's code; the last entry: bad grasp data
@@ -225,7 +224,7 @@ def _solve_arrays(algorithm, positions, normals, wrenches, tangents, template, t
         raise InvalidProblem("solve_batch: wrenches must be finite")
     if algorithm != "maxdet-kkt":
         raise InvalidProblem("solve_batch: array input is for maxdet-kkt; pass problems")
-    fl = flatten(template)
+    fl = template.flat
     E0, MODEL, MU, C, OFF = (np.tile(a, (B, 1)) for a in (template.weights, fl.model, fl.mu,
                                                           fl.c, fl.off))
     TAU = np.tile(np.concatenate([fl.tau, np.zeros(k - fl.tau.size, np.int64)]), (B, 1))

@@ -39,21 +39,20 @@ from gfobench.problems.problem import GraspProblem, _numbers
 
 _F64 = np.dtype(np.float64)  # (builtin dtypes are singletons: ``a.dtype is _F64``)
 _ND, _SIX = np.ndarray, (6,)
-#: the ``ndarray.flags.num`` bits of an array the compiled step takes as it is: C-contiguous,
-#: aligned, writeable (any other layout is another numba type: step_packed compiled anew,
-#: half a minute, in the middle of a control loop; such arrays are copied first)
+#: the ``ndarray.flags.num`` bits of an ``out`` the compiled step can write: C-contiguous,
+#: aligned, writeable (any other layout is another numba type, which step_packed refuses)
 _CAW = 0x0001 | 0x0100 | 0x0400
-
-
-def _ready(a: np.ndarray) -> np.ndarray:
-    """``a`` (float) as the compiled step takes it: C-contiguous, aligned, writeable."""
-    return np.require(a, _F64, ("C", "A", "W"))
 _I_STATUS, _I_ITER, _I_PHI = kkt.I_STATUS, kkt.I_ITER, kclaims.I_PHI
 _STATUS_OPTIMAL = Status.OPTIMAL
 _OK = kgrasp.OK
 _FIELD = {kgrasp.BAD_POSITION: "position (finite, |value| <= 1e9 m)",
           kgrasp.BAD_NORMAL: "normal (finite, nonzero)",
           kgrasp.BAD_TANGENT: "tangent (finite, not along the normal)"}
+
+
+def _ready(a: np.ndarray) -> np.ndarray:
+    """``a`` (float) as the compiled step takes it: C-contiguous, aligned, writeable."""
+    return np.require(a, _F64, ("C", "A", "W"))
 
 
 class ControlStep:
@@ -193,6 +192,8 @@ class GraspController:
         """The compiled step's outcome other than optimal-and-holds: a bad-data error, or
         the claim judged (``maxdet_kkt.judged``)."""
         if code != kgrasp.OK:
+            if code == BAD_SHAPE:  # (the arrays of _converted_step are checked: never)
+                raise InvalidProblem("the arrays' shapes are not the controller's")
             if code == BAD_WRENCH:
                 raise InvalidProblem(f"wrench must be 6 finite numbers, got {wrench!r:.80}")
             raise InvalidProblem(f"contact {int(self._bad[0])}: {_FIELD[code]}")
@@ -270,7 +271,7 @@ class GraspController:
         return self._judged_step(t0, code, positions, normals, tg, wrench, wrench, forces)
 
     def _check_out(self, out: object) -> None:
-        if out is not None and not (type(out) is _ND and out.shape == (self.k, 4)
+        if out is not None and not (isinstance(out, _ND) and out.shape == (self.k, 4)
                                     and out.dtype is _F64 and out.flags.num & _CAW == _CAW):
             raise InvalidProblem(f"out must be a C-contiguous, writeable ({self.k}, 4) "
                                  "float64 array")
@@ -283,7 +284,7 @@ class GraspController:
         P, N, T = self._arrays(positions, normals, tangents)
         self._check_out(out)
         f = self._wrench(wrench)
-        forces = self._forces if out is None else out
+        forces = self._forces if out is None else out  # (step's call, on the copies)
         code, it, phi, holds = step_packed(P, N, T, f, self._x, self._default_tol,
                                            self._default_iter, math.inf if self.time_limit
                                            is None else t0 + self.time_limit, self._fb,
