@@ -2,8 +2,19 @@
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
+from pathlib import Path
+
+
+def read_json(path: Path) -> dict | None:
+    """The JSON file at ``path``, or None when it is absent or unreadable (a report is
+    built from whatever a run stored)."""
+    try:
+        return json.loads(path.read_text()) if path.exists() else None
+    except (OSError, ValueError):
+        return None
 
 
 def fmt_ms(v: float) -> str:

@@ -5,20 +5,13 @@ duration, and the headline numbers with their intervals."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from gfobench.report.format import read_json
 from gfobench.report.public_calls import load as load_public_calls
 from gfobench.report.public_calls import summary_lines
 
 README = "README.md"
-
-
-def _json(path: Path) -> dict | None:
-    try:
-        return json.loads(path.read_text()) if path.exists() else None
-    except (OSError, ValueError):
-        return None
 
 
 def _commit(c: str | None) -> str:
@@ -31,7 +24,7 @@ def _command(c: str | None, width: int = 160) -> str:
 
 
 def _run_section(out: Path, noise: str = "") -> list[str]:
-    meta = _json(out / "metadata.json") or {}
+    meta = read_json(out / "metadata.json") or {}
     runs = meta.get("runs") or []
     if not runs:
         return []
@@ -62,7 +55,7 @@ def _public_section(out: Path) -> list[str]:
 def _fuzz_section(out: Path) -> list[str]:
     rows = []
     for d in sorted(out.glob("fuzz*/")):
-        run = _json(d / "run.json")
+        run = read_json(d / "run.json")
         if not run:
             continue
         algs = ", ".join(run.get("algorithms") or []) or "all"
@@ -77,7 +70,7 @@ def _fuzz_section(out: Path) -> list[str]:
 
 
 def _sim_section(out: Path) -> list[str]:
-    s = _json(out / "sim" / "summary.json")
+    s = read_json(out / "sim" / "summary.json")
     if not s:
         return []
     return ["## The closed loop in MuJoCo (`sim/summary.json`, `sim/README.md`)", "",
@@ -88,7 +81,7 @@ def _sim_section(out: Path) -> list[str]:
 def _timings_section(out: Path) -> list[str]:
     """``timings.json``: wall times measured outside a run (CI, a quick run, a first use),
     each with its command and commit."""
-    data = _json(out / "timings.json")
+    data = read_json(out / "timings.json")
     if not data:
         return []
     rows = [f"| {t['what']} | `{t['command']}` | {_commit(t.get('git_commit'))} | "

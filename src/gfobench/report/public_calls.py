@@ -6,10 +6,9 @@ here: the report's section (``public_calls_section``) and the summary of ``OUT/R
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from gfobench.report.format import md_table
+from gfobench.report.format import md_table, read_json
 
 PUBLIC_CALLS = "public_calls.json"
 SOLVES = ("3 PCWF solve", "6 SFCE solve")
@@ -20,11 +19,7 @@ CONDITIONS = (("back-to-back", "back-to-back"), ("after other calls", None))
 
 def load(out: Path | None) -> dict | None:
     """The stored ``public_calls.json`` of ``out``, or None (absent or unreadable)."""
-    path = None if out is None else Path(out) / PUBLIC_CALLS
-    try:
-        return json.loads(path.read_text()) if path is not None and path.exists() else None
-    except (OSError, ValueError):
-        return None
+    return None if out is None else read_json(Path(out) / PUBLIC_CALLS)
 
 
 def _us(v: float) -> str:
