@@ -39,7 +39,7 @@ from gfobench.problems.problem import GraspProblem, _numbers
 
 _F64 = np.dtype(np.float64)  # (builtin dtypes are singletons: ``a.dtype is _F64``)
 _ND, _SIX = np.ndarray, (6,)
-#: the ``ndarray.flags.num`` bits of an ``out`` the compiled step can write: C-contiguous,
+#: the ``ndarray.flags.num`` bits of an array the compiled step takes as given: C-contiguous,
 #: aligned, writeable (any other layout is another numba type, which step_packed refuses)
 _CAW = 0x0001 | 0x0100 | 0x0400
 _I_STATUS, _I_ITER, _I_PHI = kkt.I_STATUS, kkt.I_ITER, kclaims.I_PHI
@@ -48,6 +48,14 @@ _OK = kgrasp.OK
 _FIELD = {kgrasp.BAD_POSITION: "position (finite, |value| <= 1e9 m)",
           kgrasp.BAD_NORMAL: "normal (finite, nonzero)",
           kgrasp.BAD_TANGENT: "tangent (finite, not along the normal)"}
+
+
+def _as_given(positions: object, normals: object, wrench: object, tangents: object,
+              out: object) -> bool:
+    """The arrays go to the compiled step as given: float64 ndarrays, C-contiguous,
+    aligned, writeable (their shapes step_packed checks)."""
+    return all(type(a) is _ND and a.dtype is _F64 and a.flags.num & _CAW == _CAW
+               for a in (positions, normals, wrench, tangents, out) if a is not None)
 
 
 def _ready(a: np.ndarray) -> np.ndarray:
@@ -159,6 +167,8 @@ class GraspController:
         self._x = np.zeros(self.n)
         self._forces = np.empty((k, 4))
         self._epoch = 0  # steps taken on the compiled path (a result is built before the next)
+        #: every step's arrays went to step_packed as given (no check before the call)
+        self._as_given = True
 
     def reset(self) -> None:
         """Forget the previous forces: the next step is solved cold."""
@@ -242,14 +252,17 @@ class GraspController:
             P, N, T = self._arrays(positions, normals, tangents)
             self._check_out(out)
             return self._generic_step(t0, P, N, T, wrench, out)
-        # the compiled path: one call (kernels.control.step_packed, which checks the shapes;
-        # numba's dispatch the types: only C-contiguous float64 arrays, else TypeError),
-        # the common outcome (optimal, the claim's compiled check holds) returned here
+        # the compiled path: one call (kernels.control.step_packed, which checks the shapes)
+        # of C-contiguous float64 arrays as given; anything else is copied first
+        # (_converted_step), the common outcome (optimal, the claim's compiled check holds)
+        # returned here
         x, xp, tl = self._x, self.x_prev, self.time_limit
         if xp is None:
             x[:] = 0.0
         elif xp is not x:  # a start given from outside (x_prev is x: the last step)
             x[:] = xp
+        if not self._as_given and not _as_given(positions, normals, wrench, tangents, out):
+            return self._converted_step(t0, positions, normals, wrench, tangents, out)
         tg = self._no_tangents if tangents is None else tangents
         forces = self._forces if out is None else out
         try:
@@ -257,7 +270,8 @@ class GraspController:
                                                self._default_tol, self._default_iter,
                                                math.inf if tl is None else t0 + tl,
                                                self._fb, self._ib, forces)
-        except TypeError:  # lists, other dtypes or layouts: checked, copied, stepped
+        except TypeError:  # numba's dispatch refused an array, at a cost of 0.5 ms: from now
+            self._as_given = False  # on, this controller checks the arrays first (1 us)
             return self._converted_step(t0, positions, normals, wrench, tangents, out)
         if holds:
             self._epoch += 1
