@@ -60,6 +60,13 @@ def numeric_array(value: object, field: str) -> np.ndarray:
     return a.astype(float, copy=False)
 
 
+def kernel_ready(a: object) -> np.ndarray:
+    """``a`` as a float64 array the compiled kernels take as it is: C-contiguous, aligned,
+    writeable (a copy where it is not: any other layout is another numba type, and the
+    kernel would be compiled anew for it, for half a minute)."""
+    return np.require(np.asarray(a, dtype=float), requirements=("C", "A", "W"))
+
+
 def _not_numbers(value: object) -> bool:
     """Strings and booleans are not numbers, even where numpy would convert them."""
     if isinstance(value, (str, bytes, bool)):

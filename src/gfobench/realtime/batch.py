@@ -27,7 +27,7 @@ from gfobench.kernels import claims as kclaims
 from gfobench.kernels import cones, kkt
 from gfobench.kernels.control import solve_many, solve_many_parallel
 from gfobench.kernels.grasp import OK
-from gfobench.problems.contact import Contact, ContactModel
+from gfobench.problems.contact import Contact, ContactModel, kernel_ready
 from gfobench.problems.problem import GraspProblem
 
 #: status names indexed by the kernel's code; the last entry: bad grasp data
@@ -205,12 +205,8 @@ def _solve_arrays(algorithm, positions, normals, wrenches, tangents, template, t
     if not isinstance(template, GraspProblem):
         raise InvalidProblem("solve_batch: template must be a GraspProblem")
     try:
-        # C-contiguous, aligned and writeable: any other array is another numba type (the
-        # batch kernel compiled anew, half a minute)
-        P, N, F = (np.require(np.asarray(a, dtype=float), requirements=("C", "A", "W"))
-                   for a in (positions, normals, wrenches))
-        T = np.full(P.shape, np.nan) if tangents is None else np.require(
-            np.asarray(tangents, dtype=float), requirements=("C", "A", "W"))
+        P, N, F = (kernel_ready(a) for a in (positions, normals, wrenches))
+        T = np.full(P.shape, np.nan) if tangents is None else kernel_ready(tangents)
     except (TypeError, ValueError):
         raise InvalidProblem("solve_batch: positions, normals, wrenches and tangents must "
                              "be arrays of numbers") from None

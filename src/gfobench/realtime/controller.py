@@ -33,7 +33,13 @@ from gfobench.kernels.control import (
     step_packed,
     step_views,
 )
-from gfobench.problems.contact import Contact, ContactModel, numeric_array, parse_model
+from gfobench.problems.contact import (
+    Contact,
+    ContactModel,
+    kernel_ready,
+    numeric_array,
+    parse_model,
+)
 from gfobench.problems.flat import of_contacts
 from gfobench.problems.problem import GraspProblem, _numbers
 
@@ -56,11 +62,6 @@ def _as_given(positions: object, normals: object, wrench: object, tangents: obje
     aligned, writeable (their shapes step_packed checks)."""
     return all(type(a) is _ND and a.dtype is _F64 and a.flags.num & _CAW == _CAW
                for a in (positions, normals, wrench, tangents, out) if a is not None)
-
-
-def _ready(a: np.ndarray) -> np.ndarray:
-    """``a`` (float) as the compiled step takes it: C-contiguous, aligned, writeable."""
-    return np.require(a, _F64, ("C", "A", "W"))
 
 
 class ControlStep:
@@ -187,7 +188,7 @@ class GraspController:
             if a.shape != (self.k, 3):
                 raise InvalidProblem(f"{name} must be {self.k} x 3 (one row per contact), "
                                      f"got shape {a.shape}")
-            out.append(_ready(a))
+            out.append(kernel_ready(a))
         return out[0], out[1], out[2]
 
     def _wrench(self, wrench: object) -> np.ndarray:
@@ -195,7 +196,7 @@ class GraspController:
         f = numeric_array(wrench, "wrench")
         if f.shape != _SIX:
             raise InvalidProblem(f"wrench must be 6 finite numbers, got {wrench!r:.80}")
-        return _ready(f)
+        return kernel_ready(f)
 
     def _judged_step(self, t0: float, code: int, P: object, N: object, T: object,
                      f: object, wrench: object, forces: np.ndarray) -> ControlStep:
